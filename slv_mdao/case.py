@@ -1,0 +1,418 @@
+"""Case files: the whole design problem in one TOML file, validated field by field.
+
+A case names the mission, the motor catalog and the candidate motors of stages 1 and 2,
+the continuous design variables with their bounds, the constraint limits (paper Table 4),
+the objective, model options, physical parameters and optimizer settings. ``load_case``
+returns a frozen :class:`Case` or raises :class:`~slv_mdao.errors.InputError` naming the
+field and the value; nothing half-loaded is ever returned. See ``docs/case-files.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+try:  # Python 3.11+
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
+
+from slv_mdao.data.catalog import MotorCatalog, MotorRecord, load_catalog
+from slv_mdao.data.materials import load_materials
+from slv_mdao.errors import InputError
+from slv_mdao.propulsion.catalog_motor_comp import order_candidates
+
+#: The continuous design variables (paper Table 3, X3-X15): name -> (units, description).
+CONTINUOUS_VARIABLES: dict[str, tuple[str | None, str]] = {
+    "motor_length": ("m", "third-stage case cylindrical length L_m3"),
+    "motor_diameter": ("m", "third-stage motor diameter D_m3"),
+    "chamber_pressure": ("Pa", "third-stage chamber pressure p_c3"),
+    "exit_pressure": ("Pa", "third-stage nozzle exit pressure p_e3"),
+    "grain_shape_coeff": (None, "third-stage grain shape coefficient k_s3"),
+    "burn_rate": ("m/s", "third-stage propellant burning rate u_3"),
+    "grain_density": ("kg/m**3", "third-stage propellant density rho_gn3"),
+    "vertical_time": ("s", "end of the vertical rise t_v"),
+    "pitchover_end_time": ("s", "end of the pitch-over t_m"),
+    "coast1_time": ("s", "coast between stage-1 burnout and stage-2 ignition t_c1"),
+    "coast2_time": ("s", "coast between stage-2 burnout and stage-3 ignition t_c2"),
+    "alpha_max": ("deg", "largest |angle of attack| of the pitch-over"),
+    "maneuver_param": (None, "pitch-over maneuver parameter a_m"),
+}
+
+#: The integer design variables: name -> (stage, description).
+MOTOR_VARIABLES = {
+    "stage1_motor": (1, "first-stage catalog motor (paper X1)"),
+    "stage2_motor": (2, "second-stage catalog motor (paper X2)"),
+}
+
+#: Constraint limits (paper Table 4): name -> (units, description, physical lower, upper).
+CONSTRAINT_LIMITS: dict[str, tuple[str | None, str, float, float]] = {
+    "min_final_velocity": ("m/s", "C1 final velocity >=", 0.0, 2.0e4),
+    "min_final_altitude": ("m", "C2 final altitude >=", 0.0, 5.0e6),
+    "max_axial_load_factor": (None, "C3 axial load factor <=", 0.0, 100.0),
+    "max_normal_load_factor": (None, "C4 normal load factor <=", 0.0, 100.0),
+    "max_dynamic_pressure": ("Pa", "C5 dynamic pressure <=", 0.0, 1.0e7),
+    "max_pitchover_end_mach": (None, "C6 Mach at the end of the pitch-over <=", 0.0, 10.0),
+    "max_flight_path_angle": ("deg", "C7 |final flight-path angle| <=", 0.0, 90.0),
+    "max_vehicle_length": ("m", "C10 vehicle length <=", 0.0, 200.0),
+    "max_grain_fineness": (None, "C11 third-stage grain fineness <", 0.0, 100.0),
+    "min_stage3_thrust_to_weight": (None, "C12 third-stage thrust/weight >=", 0.0, 100.0),
+    "max_exit_diameter_ratio": (None, "C13 nozzle exit diameter / D_m3 <=", 0.0, 10.0),
+    "max_burn_time": ("s", "C14 third-stage burn time <=", 0.0, 1.0e4),
+}
+
+MISSION_FIELDS = {
+    "payload_mass": "kg",
+    "instrument_module_mass": "kg",
+    "deployment_module_mass": "kg",
+    "fairing_mass": "kg",
+    "orbit_altitude": "m",
+}
+
+#: Model options (structure and model choices): name -> allowed values (None: bool).
+MODEL_OPTIONS: dict[str, tuple | None] = {
+    "atmosphere": ("us1976", "exponential", "vacuum"),
+    "gravity": ("inverse_square", "constant", "none"),
+    "aerodynamics": None,
+    "kick_steering": ("level", "zero_alpha"),
+    "fairing_jettison": ("stage1_separation", "stage2_separation", "stage3_ignition"),
+    "case_material": None,  # checked against materials.toml
+}
+MODEL_DEFAULTS = {
+    "atmosphere": "us1976",
+    "gravity": "inverse_square",
+    "aerodynamics": True,
+    "kick_steering": "level",
+    "fairing_jettison": "stage2_separation",
+    "case_material": "D6AC",
+}
+
+BUILTIN_OBJECTIVES = ("gross_mass", "cost", "development_time")
+ALGORITHMS = ("MixedVariableGA", "PairNichingGA")
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A continuous design variable: bounds and initial value in the units of the case."""
+
+    name: str
+    lower: float
+    upper: float
+    initial: float
+    units: str | None
+    desc: str
+
+
+@dataclass(frozen=True)
+class OptimizerSettings:
+    """GA settings (paper Table 5: population 100, 200 generations)."""
+
+    algorithm: str = "MixedVariableGA"
+    pop_size: int = 100
+    generations: int = 200
+    seed: int = 1
+
+
+@dataclass(frozen=True)
+class Case:
+    """A validated design problem. Build one with :func:`load_case`."""
+
+    source: str
+    title: str
+    mission: dict[str, float]
+    catalog: MotorCatalog
+    candidates: dict[str, list[MotorRecord]]
+    candidate_order: str
+    initial_motors: dict[str, int]
+    variables: dict[str, Variable]
+    constraints: dict[str, float]
+    objective: str
+    model: dict[str, Any]
+    parameters: dict[str, float]
+    optimizer: OptimizerSettings
+    paper_reference: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def upper_mass(self) -> float:
+        """Payload + instrument + deployment modules (kg)."""
+        m = self.mission
+        return m["payload_mass"] + m["instrument_module_mass"] + m["deployment_module_mass"]
+
+    def motor_index(self, slot: str, motor_id: int) -> int:
+        """0-based index of catalog ``motor_id`` in the ordered candidates of ``slot``."""
+        ids = [m.id for m in self.candidates[slot]]
+        if motor_id not in ids:
+            raise InputError(self.source, f"design.{slot}", motor_id,
+                             f"not among the candidates {sorted(ids)}")
+        return ids.index(motor_id)
+
+    def with_overrides(self, overrides: dict[str, str]) -> Case:
+        """A copy with initial values overridden (``--set NAME=VALUE``), validated."""
+        variables = dict(self.variables)
+        motors = dict(self.initial_motors)
+        params = dict(self.parameters)
+        for name, text in overrides.items():
+            fld = f"--set {name}"
+            if name in MOTOR_VARIABLES:
+                try:
+                    motors[name] = int(text)
+                except ValueError:
+                    raise InputError("command line", fld, text, "not an integer id") from None
+                self.motor_index(name, motors[name])
+                continue
+            try:
+                val = float(text)
+            except ValueError:
+                raise InputError("command line", fld, text, "not a number") from None
+            if not math.isfinite(val):
+                raise InputError("command line", fld, text, "must be finite")
+            if name in variables:
+                v = variables[name]
+                if not v.lower <= val <= v.upper:
+                    raise InputError("command line", fld, text,
+                                     f"outside the bounds [{v.lower}, {v.upper}]")
+                variables[name] = replace(v, initial=val)
+            elif name in params:
+                params[name] = val
+            else:
+                raise InputError("command line", fld, text,
+                                 "unknown name; expected a design variable, stage1_motor, "
+                                 "stage2_motor or a parameter of the case")
+        return replace(self, variables=variables, initial_motors=motors, parameters=params)
+
+
+# ----------------------------------------------------------------------------- validation
+class _Reader:
+    """Typed access to one TOML table with field-named errors and unknown-key detection."""
+
+    def __init__(self, source: str, table: Any, prefix: str) -> None:
+        self.source = source
+        self.prefix = prefix
+        if not isinstance(table, dict):
+            raise InputError(source, prefix, table, "must be a table")
+        self.table = table
+        self.used: set[str] = set()
+
+    def name(self, key: str) -> str:
+        return f"{self.prefix}.{key}" if self.prefix else key
+
+    def get(self, key: str, default: Any = ..., types: tuple = (), what: str = "") -> Any:
+        self.used.add(key)
+        if key not in self.table:
+            if default is ...:
+                raise InputError(self.source, self.name(key), None, "missing required field")
+            return default
+        val = self.table[key]
+        if types and (not isinstance(val, types) or isinstance(val, bool) and bool not in types):
+            raise InputError(self.source, self.name(key), val, f"must be {what}")
+        return val
+
+    def number(self, key: str, default: Any = ..., positive: bool = True,
+               lo: float = -math.inf, hi: float = math.inf) -> float:
+        val = self.get(key, default, (int, float), "a number")
+        val = float(val)
+        if not math.isfinite(val):
+            raise InputError(self.source, self.name(key), val, "must be finite")
+        if positive and val <= 0.0:
+            raise InputError(self.source, self.name(key), val, "must be positive")
+        if not lo <= val <= hi:
+            raise InputError(self.source, self.name(key), val,
+                             f"is not physical: expected between {lo:g} and {hi:g}")
+        return val
+
+    def integer(self, key: str, default: Any = ..., lo: int = 0) -> int:
+        val = self.get(key, default, (int,), "an integer")
+        if val < lo:
+            raise InputError(self.source, self.name(key), val, f"must be >= {lo}")
+        return int(val)
+
+    def finish(self) -> None:
+        unknown = sorted(set(self.table) - self.used)
+        if unknown:
+            raise InputError(self.source, self.name(unknown[0]), self.table[unknown[0]],
+                             "unknown key")
+
+
+def _physical_variable_range(name: str) -> tuple[float, float]:
+    """Physically admissible range of a variable's bounds (guards unit mistakes)."""
+    return {
+        "motor_length": (0.05, 20.0),
+        "motor_diameter": (0.05, 5.0),
+        "chamber_pressure": (1.0e5, 3.0e7),
+        "exit_pressure": (1.0e2, 1.0e6),
+        "grain_shape_coeff": (0.1, 20.0),
+        "burn_rate": (1.0e-4, 0.1),
+        "grain_density": (500.0, 3000.0),
+        "vertical_time": (0.1, 60.0),
+        "pitchover_end_time": (0.5, 200.0),
+        "coast1_time": (0.0, 600.0),
+        "coast2_time": (0.0, 5000.0),
+        "alpha_max": (0.0, 30.0),
+        "maneuver_param": (1.0e-3, 100.0),
+    }[name]
+
+
+def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
+    """Validate a parsed TOML document into a :class:`Case`.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed TOML.
+    source : str
+        Name for error messages (usually the file path).
+    base_dir : Path or None
+        Folder against which a relative catalog path is resolved.
+    """
+    top = _Reader(source, data, "")
+    title = top.get("title", "untitled case", (str,), "a string")
+
+    mission_r = _Reader(source, top.get("mission"), "mission")
+    mission = {k: mission_r.number(k, lo=0.0) for k in MISSION_FIELDS}
+    mission_r.finish()
+
+    cat_r = _Reader(source, top.get("catalog"), "catalog")
+    cat_file = cat_r.get("file", "builtin", (str,), "a string")
+    if cat_file != "builtin" and base_dir is not None and not Path(cat_file).is_absolute():
+        cat_file = str(base_dir / cat_file)
+    catalog = load_catalog(cat_file)
+    order = cat_r.get("order", "total_impulse", (str,), "a string")
+    if order not in ("total_impulse", "id"):
+        raise InputError(source, "catalog.order", order, "must be 'total_impulse' or 'id'")
+    candidates: dict[str, list[MotorRecord]] = {}
+    for slot, (stage, _) in MOTOR_VARIABLES.items():
+        key = f"stage{stage}_candidates"
+        ids = cat_r.get(key, types=(list,), what="a list of motor ids")
+        if not ids:
+            raise InputError(source, f"catalog.{key}", ids, "must not be empty")
+        recs = []
+        for i, mid in enumerate(ids):
+            fld = f"catalog.{key}[{i}]"
+            if not isinstance(mid, int) or isinstance(mid, bool):
+                raise InputError(source, fld, mid, "must be an integer motor id")
+            if mid not in catalog:
+                raise InputError(source, fld, mid, f"unknown motor id; catalog {catalog.source} "
+                                 f"has {catalog.ids()}")
+            if catalog[mid].stage != stage:
+                raise InputError(source, fld, mid,
+                                 f"is a stage-{catalog[mid].stage} motor, listed for stage {stage}")
+            if mid in ids[:i]:
+                raise InputError(source, fld, mid, "listed twice")
+            recs.append(catalog[mid])
+        candidates[slot] = order_candidates(recs, order)
+    cat_r.finish()
+
+    design_r = _Reader(source, top.get("design"), "design")
+    initial_motors = {}
+    for slot in MOTOR_VARIABLES:
+        mid = design_r.get(slot, types=(int,), what="an integer motor id")
+        if mid not in [m.id for m in candidates[slot]]:
+            raise InputError(source, f"design.{slot}", mid,
+                             f"not among the candidates {sorted(m.id for m in candidates[slot])}")
+        initial_motors[slot] = mid
+    design_r.finish()
+
+    var_r = _Reader(source, top.get("variables"), "variables")
+    variables = {}
+    for name, (units, desc) in CONTINUOUS_VARIABLES.items():
+        vr = _Reader(source, var_r.get(name), f"variables.{name}")
+        plo, phi = _physical_variable_range(name)
+        lower = vr.number("lower", positive=False, lo=plo, hi=phi)
+        upper = vr.number("upper", positive=False, lo=plo, hi=phi)
+        if lower > upper:
+            raise InputError(source, f"variables.{name}.lower", lower,
+                             f"lower bound above upper bound {upper}")
+        initial = vr.number("initial", 0.5 * (lower + upper), positive=False, lo=plo, hi=phi)
+        if not lower <= initial <= upper:
+            raise InputError(source, f"variables.{name}.initial", initial,
+                             f"outside the bounds [{lower}, {upper}]")
+        vr.get("units", units, (str,), "a string")
+        if vr.table.get("units", units) != units:
+            raise InputError(source, f"variables.{name}.units", vr.table["units"],
+                             f"must be {units!r} (SI units inside)")
+        vr.finish()
+        variables[name] = Variable(name, lower, upper, initial, units, desc)
+    var_r.finish()
+    tv, tm = variables["vertical_time"], variables["pitchover_end_time"]
+    if tm.lower <= tv.upper:
+        raise InputError(source, "variables.pitchover_end_time.lower", tm.lower,
+                         f"must exceed variables.vertical_time.upper = {tv.upper}")
+
+    con_r = _Reader(source, top.get("constraints"), "constraints")
+    constraints = {k: con_r.number(k, positive=False, lo=lo, hi=hi)
+                   for k, (_, _, lo, hi) in CONSTRAINT_LIMITS.items()}
+    con_r.finish()
+
+    obj_r = _Reader(source, top.get("objective", {"name": "gross_mass"}), "objective")
+    objective = obj_r.get("name", "gross_mass", (str,), "a string")
+    if objective not in BUILTIN_OBJECTIVES and ":" not in objective:
+        from slv_mdao.objectives import registered_objectives
+
+        if objective not in registered_objectives():
+            raise InputError(source, "objective.name", objective,
+                             f"expected one of {BUILTIN_OBJECTIVES}, a registered objective "
+                             f"{sorted(registered_objectives())} or 'module:Class'")
+    obj_r.finish()
+
+    model_r = _Reader(source, top.get("model", {}), "model")
+    model = {}
+    for key, allowed in MODEL_OPTIONS.items():
+        default = MODEL_DEFAULTS[key]
+        if allowed is None and isinstance(default, bool):
+            model[key] = model_r.get(key, default, (bool,), "true or false")
+        else:
+            val = model_r.get(key, default, (str,), "a string")
+            if allowed is not None and val not in allowed:
+                raise InputError(source, f"model.{key}", val, f"must be one of {allowed}")
+            model[key] = val
+    if model["case_material"] not in load_materials()["case"]:
+        raise InputError(source, "model.case_material", model["case_material"],
+                         f"unknown; materials.toml has {sorted(load_materials()['case'])}")
+    model_r.finish()
+
+    par_r = _Reader(source, top.get("parameters", {}), "parameters")
+    parameters = {}
+    for key in list(par_r.table):
+        parameters[key] = par_r.number(key, positive=False, lo=0.0)
+    par_r.finish()
+
+    opt_r = _Reader(source, top.get("optimizer", {}), "optimizer")
+    algorithm = opt_r.get("algorithm", "MixedVariableGA", (str,), "a string")
+    if algorithm not in ALGORITHMS:
+        raise InputError(source, "optimizer.algorithm", algorithm, f"must be one of {ALGORITHMS}")
+    optimizer = OptimizerSettings(
+        algorithm=algorithm,
+        pop_size=opt_r.integer("pop_size", 100, lo=2),
+        generations=opt_r.integer("generations", 200, lo=1),
+        seed=opt_r.integer("seed", 1, lo=0),
+    )
+    opt_r.finish()
+
+    paper = top.get("paper_reference", {}, (dict,), "a table")
+    top.finish()
+    return Case(source=source, title=title, mission=mission, catalog=catalog,
+                candidates=candidates, candidate_order=order, initial_motors=initial_motors,
+                variables=variables, constraints=constraints, objective=objective, model=model,
+                parameters=parameters, optimizer=optimizer, paper_reference=paper)
+
+
+def load_case(path: str | Path) -> Case:
+    """Load and validate a TOML case file.
+
+    Raises
+    ------
+    InputError
+        For a file that cannot be read or parsed, or any invalid field.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text("utf-8")
+    except OSError as exc:
+        raise InputError(str(p), "file", str(p), f"cannot be read ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(str(p), "toml", str(exc).split("\n")[0], "not valid TOML") from None
+    return parse_case(data, str(p), p.parent)

@@ -1,0 +1,197 @@
+"""The solid rocket motor catalog: a CSV file with units in its header, loaded into typed records.
+
+The built-in catalog (``motors.csv`` beside this module) is the paper's Table 2 corrected as
+the reading notes say; a case file may point at the user's own file with the same columns.
+Every row is checked on load: positive finite numbers, grain lighter than the motor, and the
+catalog's own consistency relations ``mass_flow = grain_mass / burn_time`` and
+``thrust = isp * mass_flow`` (to 1 %), so a typo in a user's catalog is caught before it can
+steer an optimization.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from slv_mdao.errors import InputError
+
+#: Column name -> (attribute, unit, type). The header must carry exactly these names and units.
+COLUMNS: dict[str, tuple[str, str | None, type]] = {
+    "id": ("id", None, int),
+    "stage": ("stage", None, int),
+    "name": ("name", None, str),
+    "grain_mass": ("grain_mass", "kg", float),
+    "motor_mass": ("motor_mass", "kg", float),
+    "diameter": ("diameter", "m", float),
+    "length": ("length", "m", float),
+    "isp": ("isp", "m/s", float),
+    "burn_time": ("burn_time", "s", float),
+    "mass_flow": ("mass_flow", "kg/s", float),
+    "thrust": ("thrust", "N", float),
+    "unit_cost": ("unit_cost", "MUSD", float),
+    "lead_time": ("lead_time", "month", float),
+    "origin": ("origin", None, str),
+}
+
+#: Relative tolerance of the catalog's internal consistency checks.
+CONSISTENCY_TOL = 0.01
+
+
+@dataclass(frozen=True)
+class MotorRecord:
+    """One catalog motor. SI units (kg, m, m/s, s, kg/s, N); cost in MUSD, lead time in months."""
+
+    id: int
+    stage: int
+    name: str
+    grain_mass: float
+    motor_mass: float
+    diameter: float
+    length: float
+    isp: float
+    burn_time: float
+    mass_flow: float
+    thrust: float
+    unit_cost: float
+    lead_time: float
+    origin: str
+
+    @property
+    def inert_mass(self) -> float:
+        """Motor mass less grain (kg)."""
+        return self.motor_mass - self.grain_mass
+
+    @property
+    def total_impulse(self) -> float:
+        """Total impulse isp * grain_mass (N s)."""
+        return self.isp * self.grain_mass
+
+
+@dataclass(frozen=True)
+class MotorCatalog:
+    """A validated catalog: records by id, plus the file it came from."""
+
+    source: str
+    motors: dict[int, MotorRecord]
+
+    def __getitem__(self, motor_id: int) -> MotorRecord:
+        return self.motors[motor_id]
+
+    def __contains__(self, motor_id: object) -> bool:
+        return motor_id in self.motors
+
+    def ids(self, stage: int | None = None) -> list[int]:
+        """Motor ids, ascending, optionally of one stage block only."""
+        return sorted(i for i, m in self.motors.items() if stage is None or m.stage == stage)
+
+
+def _parse_header(source: str, header: list[str]) -> list[str]:
+    names = []
+    for col in header:
+        col = col.strip()
+        if "[" in col:
+            name, unit = col[:-1].split("[", 1) if col.endswith("]") else (col, "?")
+        else:
+            name, unit = col, None
+        if name not in COLUMNS:
+            raise InputError(source, "header", col, f"unknown column; expected {list(COLUMNS)}")
+        expected = COLUMNS[name][1]
+        if unit != expected:
+            raise InputError(source, f"header.{name}", col,
+                             f"unit must be [{expected}]" if expected else "takes no unit")
+        names.append(name)
+    missing = [c for c in COLUMNS if c not in names]
+    if missing:
+        raise InputError(source, "header", ",".join(header), f"missing columns {missing}")
+    return names
+
+
+def parse_catalog(text: str, source: str) -> MotorCatalog:
+    """Parse and validate catalog CSV text.
+
+    Parameters
+    ----------
+    text : str
+        The CSV content (``#`` comment lines allowed).
+    source : str
+        Name used in error messages.
+
+    Returns
+    -------
+    MotorCatalog
+        The validated catalog.
+
+    Raises
+    ------
+    InputError
+        On any malformed row, naming row id, column and value.
+    """
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise InputError(source, "rows", "", "catalog is empty")
+    reader = csv.reader(io.StringIO("\n".join(lines)))
+    names = _parse_header(source, next(reader))
+    motors: dict[int, MotorRecord] = {}
+    for lineno, row in enumerate(reader, start=2):
+        if len(row) != len(names):
+            raise InputError(source, f"row {lineno}", ",".join(row),
+                             f"has {len(row)} cells, header has {len(names)}")
+        values = {}
+        for name, cell in zip(names, row, strict=True):
+            attr, _, typ = COLUMNS[name]
+            field = f"motor[row {lineno}].{name}"
+            cell = cell.strip()
+            try:
+                val = typ(cell)
+            except ValueError:
+                raise InputError(source, field, cell, f"not a valid {typ.__name__}") from None
+            if typ is float and not (math.isfinite(val) and val > 0.0):
+                raise InputError(source, field, cell, "must be a positive finite number")
+            values[attr] = val
+        rec = MotorRecord(**values)
+        tag = f"motor[{rec.id}]"
+        if rec.id in motors:
+            raise InputError(source, f"{tag}.id", rec.id, "duplicate motor id")
+        if rec.stage not in (1, 2):
+            raise InputError(source, f"{tag}.stage", rec.stage, "must be 1 or 2")
+        if rec.grain_mass >= rec.motor_mass:
+            raise InputError(source, f"{tag}.grain_mass", rec.grain_mass,
+                             f"must be below motor_mass {rec.motor_mass}")
+        flow = rec.grain_mass / rec.burn_time
+        if abs(flow / rec.mass_flow - 1.0) > CONSISTENCY_TOL:
+            raise InputError(source, f"{tag}.mass_flow", rec.mass_flow,
+                             f"differs from grain_mass/burn_time = {flow:.2f} by more than 1 %")
+        thrust = rec.isp * rec.mass_flow
+        if abs(thrust / rec.thrust - 1.0) > CONSISTENCY_TOL:
+            raise InputError(source, f"{tag}.thrust", rec.thrust,
+                             f"differs from isp*mass_flow = {thrust:.0f} by more than 1 %")
+        motors[rec.id] = rec
+    return MotorCatalog(source=source, motors=motors)
+
+
+def load_catalog(path: str | Path | None = None) -> MotorCatalog:
+    """Load and validate a motor catalog.
+
+    Parameters
+    ----------
+    path : str, Path or None
+        A CSV file; ``None`` (or ``"builtin"``) loads the package's ``motors.csv``.
+
+    Returns
+    -------
+    MotorCatalog
+        The validated catalog.
+    """
+    if path is None or str(path) == "builtin":
+        text = resources.files("slv_mdao.data").joinpath("motors.csv").read_text("utf-8")
+        return parse_catalog(text, "builtin:motors.csv")
+    p = Path(path)
+    try:
+        text = p.read_text("utf-8")
+    except OSError as exc:
+        raise InputError(str(p), "catalog.file", str(p), f"cannot be read ({exc.strerror})") from None
+    return parse_catalog(text, str(p))

@@ -1,0 +1,61 @@
+"""Materials of the third-stage motor structure (``materials.toml``), loaded and validated."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from importlib import resources
+
+try:  # Python 3.11+
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
+
+from slv_mdao.errors import InputError
+
+#: Material groups and the numeric properties each must have.
+REQUIRED = {
+    "case": ("density", "ultimate_strength", "yield_strength"),
+    "insulation": ("density", "erosion_rate"),
+    "nozzle": ("density", "erosion_rate"),
+}
+
+
+@dataclass(frozen=True)
+class Material:
+    """A material: group (case, insulation, nozzle), name and properties in SI units."""
+
+    group: str
+    name: str
+    properties: dict[str, float]
+    note: str = ""
+
+    def __getitem__(self, key: str) -> float:
+        return self.properties[key]
+
+
+def load_materials() -> dict[str, dict[str, Material]]:
+    """Load the built-in materials, validated.
+
+    Returns
+    -------
+    dict
+        ``{group: {name: Material}}``.
+    """
+    source = "builtin:materials.toml"
+    raw = tomllib.loads(resources.files("slv_mdao.data").joinpath("materials.toml").read_text())
+    out: dict[str, dict[str, Material]] = {}
+    for group, names in raw.items():
+        if group not in REQUIRED:
+            raise InputError(source, group, names, f"unknown group; expected {list(REQUIRED)}")
+        out[group] = {}
+        for name, props in names.items():
+            numeric = {}
+            for key in REQUIRED[group]:
+                val = props.get(key)
+                if not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
+                    raise InputError(source, f"{group}.{name}.{key}", val,
+                                     "must be a positive finite number")
+                numeric[key] = float(val)
+            out[group][name] = Material(group, name, numeric, str(props.get("note", "")))
+    return out

@@ -1,0 +1,190 @@
+"""Third-stage motor structural (inert) mass from first principles."""
+
+from __future__ import annotations
+
+import numpy as np
+import openmdao.api as om
+
+
+def smooth_max(a, b, width):
+    """Smooth, complex-step-safe max(a, b): 0.5 (a + b + sqrt((a - b)**2 + width**2))."""
+    return 0.5 * (a + b + np.sqrt((a - b) ** 2 + width**2))
+
+
+def ellipsoidal_dome_area(diameter, axis_ratio):
+    """Surface of one semi-ellipsoidal (oblate) dome of base ``diameter``.
+
+    ``axis_ratio`` = a / b with a = D/2 the equatorial and b the dome height (2 for the
+    standard 2:1 head). Half the surface of an oblate spheroid:
+    S = pi a**2 [1 + (1 - e**2)/(2 e) ln((1 + e)/(1 - e))], e = sqrt(1 - (b/a)**2).
+    """
+    a = 0.5 * diameter
+    e = np.sqrt(1.0 - 1.0 / axis_ratio**2)
+    return np.pi * a**2 * (1.0 + (1.0 - e**2) / (2.0 * e) * np.log((1.0 + e) / (1.0 - e)))
+
+
+def motor_structure(
+    motor_diameter,
+    motor_length,
+    max_expected_pressure,
+    burn_time,
+    throat_area,
+    exit_area,
+    case_strength,
+    case_density,
+    safety_factor,
+    min_wall_thickness,
+    dome_axis_ratio,
+    skirt_length_ratio,
+    insulation_density,
+    insulation_erosion_rate,
+    insulation_min_thickness,
+    insulation_margin,
+    cylinder_exposure_fraction,
+    nozzle_density,
+    nozzle_erosion_rate,
+    nozzle_min_thickness,
+    nozzle_margin,
+    nozzle_half_angle,
+    nozzle_housing_fraction,
+    igniter_mass,
+):
+    """Inert mass of a steel-case, EPDM-insulated motor with a carbon-phenolic nozzle.
+
+    SI units; complex-step safe. Equations (``docs/mass.md``)::
+
+        t_c   = smax(SF p_meop D / (2 sigma_u), t_min)          cylinder wall (thin shell)
+        K     = (2 + (a/b)**2) / 6                              ASME VIII ellipsoidal head factor
+        t_d   = smax(SF p_meop D K / (2 sigma_u), t_min)        dome wall
+        m_cyl = rho_c pi D L_m t_c ; m_dome = 2 rho_c S_dome t_d
+        m_sk  = 2 rho_c pi D (c_sk D) t_c                       forward + aft skirts
+        t_ins,dome = t_ins,min + f_ins e_ins t_b                domes exposed the whole burn
+        t_ins,cyl  = t_ins,min + f_ins e_ins x_cyl t_b          case-bonded cylinder, exposed late
+        liner: carbon phenolic, t_th = t_n,min + f_n e_n t_b at the throat tapering linearly
+               to t_n,min at the exit of a conical divergent of half-angle theta;
+               convergent = cone at 45 deg from 2 D_t to D_t at throat thickness
+        m_noz = (1 + f_housing) m_liner ;  m_ign given
+
+    Assumptions: membrane stresses only (no buckling: the third stage flies above the dense
+    atmosphere); openings and bosses in the domes cancel; no thrust-vector hardware (the
+    paper's third stage is spin-free and unguided in pitch by the nozzle).
+    """
+    D = motor_diameter
+    p = max_expected_pressure
+    t_cyl = smooth_max(safety_factor * p * D / (2.0 * case_strength), min_wall_thickness, 1e-4)
+    k_head = (2.0 + dome_axis_ratio**2) / 6.0
+    t_dome = smooth_max(safety_factor * p * D * k_head / (2.0 * case_strength),
+                        min_wall_thickness, 1e-4)
+    s_cyl = np.pi * D * motor_length
+    s_dome = ellipsoidal_dome_area(D, dome_axis_ratio)
+    cylinder_mass = case_density * s_cyl * t_cyl
+    dome_mass = 2.0 * case_density * s_dome * t_dome
+    skirt_mass = 2.0 * case_density * np.pi * D * skirt_length_ratio * D * t_cyl
+
+    t_ins_dome = insulation_min_thickness + insulation_margin * insulation_erosion_rate * burn_time
+    t_ins_cyl = insulation_min_thickness + (insulation_margin * insulation_erosion_rate
+                                            * cylinder_exposure_fraction * burn_time)
+    insulation_mass = insulation_density * (s_cyl * t_ins_cyl + 2.0 * s_dome * t_ins_dome)
+
+    r_t = np.sqrt(throat_area / np.pi)
+    r_e = np.sqrt(exit_area / np.pi)
+    t_th = nozzle_min_thickness + nozzle_margin * nozzle_erosion_rate * burn_time
+    theta = np.deg2rad(nozzle_half_angle)
+    slant = (r_e - r_t) / np.sin(theta)
+    # linear thickness t(s) = t_th + b s along the divergent slant s, radius r(s) = r_t + s sin
+    b = (nozzle_min_thickness - t_th) / slant
+    a = np.sin(theta)
+    integral = r_t * t_th * slant + (r_t * b + a * t_th) * slant**2 / 2.0 + a * b * slant**3 / 3.0
+    divergent_mass = nozzle_density * 2.0 * np.pi * integral
+    # convergent: 45 deg cone from radius 2 r_t to r_t, slant r_t / sin(45), mean radius 1.5 r_t
+    convergent_mass = nozzle_density * 2.0 * np.pi * 1.5 * r_t * (r_t * np.sqrt(2.0)) * t_th
+    nozzle_mass = (1.0 + nozzle_housing_fraction) * (divergent_mass + convergent_mass)
+    divergent_length = (r_e - r_t) / np.tan(theta)
+    nozzle_length = divergent_length + r_t  # + 45-deg convergent
+
+    case_mass = cylinder_mass + dome_mass + skirt_mass
+    structural_mass = case_mass + insulation_mass + nozzle_mass + igniter_mass
+    return {
+        "case_wall_thickness": t_cyl,
+        "dome_wall_thickness": t_dome,
+        "case_mass": case_mass,
+        "cylinder_mass": cylinder_mass,
+        "dome_mass": dome_mass,
+        "skirt_mass": skirt_mass,
+        "insulation_mass": insulation_mass,
+        "nozzle_mass": nozzle_mass,
+        "nozzle_length": nozzle_length,
+        "dome_height": D / (2.0 * dome_axis_ratio),
+        "structural_mass": structural_mass,
+        "outer_diameter": D + 2.0 * (t_cyl + t_ins_cyl),
+    }
+
+
+#: Inputs: name -> (default, units, description).
+INPUTS = {
+    "motor_diameter": (0.83, "m", "motor (grain) diameter D_m = case inner diameter"),
+    "motor_length": (0.90, "m", "cylindrical length of the case L_m"),
+    "max_expected_pressure": (8.5162e6, "Pa", "maximum expected operating pressure p_meop"),
+    "burn_time": (61.4, "s", "motor burn time (insulation and liner exposure)"),
+    "throat_area": (2.44e-3, "m**2", "nozzle throat area"),
+    "exit_area": (0.1139, "m**2", "nozzle exit area"),
+    "case_strength": (1.52e9, "Pa", "ultimate tensile strength of the case steel (D6AC)"),
+    "case_density": (7870.0, "kg/m**3", "density of the case steel (D6AC)"),
+    "safety_factor": (1.25, None, "ultimate (burst) safety factor on p_meop"),
+    "min_wall_thickness": (1.0e-3, "m", "minimum manufacturable case wall thickness"),
+    "dome_axis_ratio": (2.0, None, "ellipsoidal dome semi-axis ratio a/b (2: standard 2:1 head)"),
+    "skirt_length_ratio": (0.15, None, "length of each (forward, aft) skirt per case diameter"),
+    "insulation_density": (1100.0, "kg/m**3", "density of the EPDM insulation"),
+    "insulation_erosion_rate": (0.10e-3, "m/s", "EPDM char/erosion rate under exposure"),
+    "insulation_min_thickness": (1.0e-3, "m", "minimum EPDM thickness (bond, handling)"),
+    "insulation_margin": (1.25, None, "design margin on eroded insulation thickness"),
+    "cylinder_exposure_fraction": (0.3, None, "exposure time of the case-bonded cylinder / t_b"),
+    "nozzle_density": (1450.0, "kg/m**3", "density of the carbon-phenolic liner"),
+    "nozzle_erosion_rate": (0.15e-3, "m/s", "carbon-phenolic throat erosion + char rate"),
+    "nozzle_min_thickness": (3.0e-3, "m", "liner thickness at the nozzle exit"),
+    "nozzle_margin": (1.5, None, "design margin on throat liner erosion + char depth"),
+    "nozzle_half_angle": (15.0, "deg", "half-angle of the conical exit cone"),
+    "nozzle_housing_fraction": (0.6, None, "metal housing and attachment mass / liner mass"),
+    "igniter_mass": (2.5, "kg", "igniter hardware and charge"),
+}
+
+#: Outputs: name -> (units, description).
+OUTPUTS = {
+    "case_wall_thickness": ("m", "cylinder wall thickness"),
+    "dome_wall_thickness": ("m", "dome wall thickness"),
+    "case_mass": ("kg", "steel case: cylinder, two domes and skirts"),
+    "cylinder_mass": ("kg", "case cylinder mass"),
+    "dome_mass": ("kg", "mass of the two ellipsoidal domes"),
+    "skirt_mass": ("kg", "mass of the forward and aft skirts"),
+    "insulation_mass": ("kg", "EPDM insulation mass"),
+    "nozzle_mass": ("kg", "nozzle mass: carbon-phenolic liner and housing"),
+    "nozzle_length": ("m", "nozzle length from the throat's convergent entry to the exit"),
+    "dome_height": ("m", "height of each ellipsoidal dome"),
+    "structural_mass": ("kg", "third-stage motor inert (structural) mass m_st"),
+    "outer_diameter": ("m", "outer diameter of the insulated case"),
+}
+
+
+class MotorStructureComp(om.ExplicitComponent):
+    """Third-stage motor structural mass: case, domes, skirts, insulation, nozzle, igniter.
+
+    The paper only cites He (2004b) for this model; it is rebuilt here from first principles
+    (thin-shell pressure vessel at the maximum expected pressure with a safety factor,
+    ASME VIII ellipsoidal heads, ablation-sized insulation and nozzle liner; Sutton & Biblarz
+    Ch. 14-15, NASA SP-8025 and SP-8115). See :func:`motor_structure` and ``docs/mass.md``.
+    Material properties are inputs so that a case file (or an optimizer) may change them;
+    ``slv_mdao/data/materials.toml`` supplies their values.
+    Partials by complex step (``method='cs'``).
+    """
+
+    def setup(self) -> None:
+        for name, (val, units, desc) in INPUTS.items():
+            self.add_input(name, val=val, units=units, desc=desc)
+        for name, (units, desc) in OUTPUTS.items():
+            self.add_output(name, val=1.0, units=units, desc=desc)
+        self.declare_partials("*", "*", method="cs")
+
+    def compute(self, inputs, outputs):
+        res = motor_structure(*(inputs[name] for name in INPUTS))
+        for name in OUTPUTS:
+            outputs[name] = res[name]

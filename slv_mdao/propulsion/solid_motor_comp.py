@@ -1,0 +1,156 @@
+"""Third-stage solid rocket motor sizing (paper Eqs. 1-11, with the reading notes' corrections)."""
+
+from __future__ import annotations
+
+import numpy as np
+import openmdao.api as om
+
+G0 = 9.80665  # m/s**2, standard gravity (only for reporting Isp in seconds)
+
+
+def solid_motor(
+    motor_length,
+    motor_diameter,
+    chamber_pressure,
+    exit_pressure,
+    grain_shape_coeff,
+    burn_rate,
+    grain_density,
+    volumetric_loading,
+    grain_end_length_ratio,
+    isp_efficiency,
+    gas_constant,
+    chamber_temperature,
+    specific_heat_ratio,
+    max_pressure_factor,
+):
+    """Size a case-bonded solid motor with a constant burning surface.
+
+    All arguments in SI units (m, Pa, m/s, kg/m**3, J/(kg K), K); complex-step safe.
+
+    Equations (paper numbering; see ``docs/propulsion.md``)::
+
+        L_gn   = L_m + c_e D_m                            grain length (c_e = 0.314, paper)
+        lambda = L_gn / D_m                               grain fineness (Eq. 5)
+        S_b    = k_s D_m L_gn = k_s lambda D_m**2         burning surface (Eqs. 1, 4)
+        m_gn   = pi/4 rho eta_v lambda D_m**3             grain mass (Eq. 2)
+        mdot   = rho u S_b                                mass flow (Eq. 4, read as a flow)
+        t_b    = m_gn / mdot = pi eta_v D_m / (4 u k_s)   burn time (Eq. 3)
+        Gamma0 = sqrt(k) (2/(k+1))**((k+1)/(2(k-1)))      (Eq. 9)
+        A_t    = mdot sqrt(R T_c) / (Gamma0 p_c)          throat area (Eq. 6)
+        eps    = Gamma0 / ((pe/pc)**(1/k) sqrt(2k/(k-1) (1 - (pe/pc)**((k-1)/k))))   (Eq. 7)
+        A_e    = eps A_t                                  (Eq. 8)
+        c*     = sqrt(R T_c) / Gamma0
+        CF_vac = Gamma0 sqrt(2k/(k-1) (1 - (pe/pc)**((k-1)/k))) + eps pe/pc
+        Isp    = eta_Isp c* CF_vac                        delivered vacuum Isp (replaces Eq. 10)
+        T_vac  = Isp mdot                                 (Eq. 11 in vacuum; T = T_vac - p_a A_e)
+
+    Eq. 1 is printed with the cylindrical length L_m; Eqs. 3 and 4 are only consistent with
+    the grain length L_gn, which is what reproduces Table 7 (burn time 61.4 s vs 60.9 s).
+    Eq. 10 is garbled: the ideal vacuum Isp from c* and CF_vac is scaled by a delivered
+    efficiency eta_Isp (0.935 reproduces Table 7's 2702.8 N s/kg; typical 0.92-0.96).
+
+    Returns
+    -------
+    dict
+        Named results (see :class:`SolidMotorComp` outputs).
+    """
+    k = specific_heat_ratio
+    D = motor_diameter
+    grain_length = motor_length + grain_end_length_ratio * D
+    fineness = grain_length / D
+    burn_area = grain_shape_coeff * D * grain_length
+    grain_mass = 0.25 * np.pi * grain_density * volumetric_loading * fineness * D**3
+    mass_flow = grain_density * burn_rate * burn_area
+    burn_time = grain_mass / mass_flow
+    gamma0 = np.sqrt(k) * (2.0 / (k + 1.0)) ** ((k + 1.0) / (2.0 * (k - 1.0)))
+    rt = np.sqrt(gas_constant * chamber_temperature)
+    throat_area = mass_flow * rt / (gamma0 * chamber_pressure)
+    pr = exit_pressure / chamber_pressure
+    momentum = np.sqrt(2.0 * k / (k - 1.0) * (1.0 - pr ** ((k - 1.0) / k)))
+    expansion_ratio = gamma0 / (pr ** (1.0 / k) * momentum)
+    exit_area = expansion_ratio * throat_area
+    cstar = rt / gamma0
+    cf_vac = gamma0 * momentum + expansion_ratio * pr
+    isp_ideal = cstar * cf_vac
+    isp = isp_efficiency * isp_ideal
+    return {
+        "grain_length": grain_length,
+        "grain_fineness": fineness,
+        "burn_area": burn_area,
+        "grain_mass": grain_mass,
+        "mass_flow": mass_flow,
+        "burn_time": burn_time,
+        "throat_area": throat_area,
+        "throat_diameter": np.sqrt(4.0 * throat_area / np.pi),
+        "expansion_ratio": expansion_ratio,
+        "exit_area": exit_area,
+        "exit_diameter": np.sqrt(4.0 * exit_area / np.pi),
+        "characteristic_velocity": cstar,
+        "thrust_coefficient_vac": cf_vac,
+        "isp_ideal_vac": isp_ideal,
+        "isp_vac": isp,
+        "thrust_vac": isp * mass_flow,
+        "max_expected_pressure": max_pressure_factor * chamber_pressure,
+    }
+
+
+#: Inputs: name -> (default, units, description). Defaults are the paper's Table 6 point.
+INPUTS = {
+    "motor_length": (0.90, "m", "cylindrical length of the motor case, L_m"),
+    "motor_diameter": (0.83, "m", "motor (grain) diameter, D_m"),
+    "chamber_pressure": (77.42e5, "Pa", "nominal chamber pressure, p_c"),
+    "exit_pressure": (0.133e5, "Pa", "nozzle exit pressure, p_e"),
+    "grain_shape_coeff": (1.14, None, "grain shape coefficient k_s: S_b = k_s D_m L_gn"),
+    "burn_rate": (6.71e-3, "m/s", "propellant burning rate at p_c, u"),
+    "grain_density": (1683.1, "kg/m**3", "propellant density, rho_gn"),
+    "volumetric_loading": (0.721, None, "grain volumetric loading fraction eta_v (not in paper)"),
+    "grain_end_length_ratio": (0.314, None, "grain length beyond the cylinder per diameter (paper)"),
+    "isp_efficiency": (0.935, None, "delivered / ideal vacuum specific impulse (replaces Eq. 10)"),
+    "gas_constant": (296.0, "J/(kg*K)", "combustion-gas constant R_c"),
+    "chamber_temperature": (3300.0, "K", "combustion temperature T_c"),
+    "specific_heat_ratio": (1.2, None, "ratio of specific heats of the combustion gas, k"),
+    "max_pressure_factor": (1.1, None, "maximum expected operating pressure / p_c"),
+}
+
+#: Outputs: name -> (units, description).
+OUTPUTS = {
+    "grain_length": ("m", "grain length L_gn = L_m + c_e D_m"),
+    "grain_fineness": (None, "grain fineness ratio L_gn / D_m (constraint C11)"),
+    "burn_area": ("m**2", "burning surface S_b (constant by the shape coefficient)"),
+    "grain_mass": ("kg", "propellant grain mass m_gn"),
+    "mass_flow": ("kg/s", "propellant mass flow rho u S_b"),
+    "burn_time": ("s", "burn time m_gn / mdot (constraint C14)"),
+    "throat_area": ("m**2", "nozzle throat area A_t"),
+    "throat_diameter": ("m", "nozzle throat diameter"),
+    "expansion_ratio": (None, "nozzle area expansion ratio A_e / A_t"),
+    "exit_area": ("m**2", "nozzle exit area A_e"),
+    "exit_diameter": ("m", "nozzle exit diameter (constraint C13)"),
+    "characteristic_velocity": ("m/s", "characteristic velocity c*"),
+    "thrust_coefficient_vac": (None, "ideal vacuum thrust coefficient"),
+    "isp_ideal_vac": ("m/s", "ideal vacuum specific impulse c* CF_vac"),
+    "isp_vac": ("m/s", "delivered vacuum specific impulse"),
+    "thrust_vac": ("N", "vacuum thrust Isp mdot"),
+    "max_expected_pressure": ("Pa", "maximum expected operating pressure (case design load)"),
+}
+
+
+class SolidMotorComp(om.ExplicitComponent):
+    """Third-stage solid motor: grain, ballistics and nozzle from the design variables.
+
+    Equations, assumptions and sources in :func:`solid_motor` and ``docs/propulsion.md``
+    (Sutton & Biblarz, Rocket Propulsion Elements, 7th ed., Ch. 3 and 12; He 2004b).
+    Partials by complex step (``method='cs'``): the model is a short closed-form chain.
+    """
+
+    def setup(self) -> None:
+        for name, (val, units, desc) in INPUTS.items():
+            self.add_input(name, val=val, units=units, desc=desc)
+        for name, (units, desc) in OUTPUTS.items():
+            self.add_output(name, val=1.0, units=units, desc=desc)
+        self.declare_partials("*", "*", method="cs")
+
+    def compute(self, inputs, outputs):
+        res = solid_motor(*(inputs[name] for name in INPUTS))
+        for name in OUTPUTS:
+            outputs[name] = res[name]
