@@ -160,7 +160,9 @@ class Case:
                     motors[name] = int(text)
                 except ValueError:
                     raise InputError("command line", fld, text, "not an integer id") from None
-                self.motor_index(name, motors[name])
+                ids = sorted(m.id for m in self.candidates[name])
+                if motors[name] not in ids:
+                    raise InputError("command line", fld, text, f"not among the candidates {ids}")
                 continue
             try:
                 val = float(text)

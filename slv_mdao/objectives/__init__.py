@@ -14,3 +14,30 @@ ENTRY_POINT_GROUP = "slv_mdao.objectives"
 def registered_objectives() -> dict[str, object]:
     """Objective components registered under the ``slv_mdao.objectives`` entry-point group."""
     return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+#: Built-in objectives: name -> promoted output of the model it minimizes.
+BUILTIN_OBJECTIVE_OUTPUTS = {
+    "gross_mass": "gross_mass",
+    "cost": "total_cost",
+    "development_time": "development_time",
+}
+
+
+def load_objective_class(spec: str) -> type:
+    """The component class of a user objective: ``'module:Class'`` or a registered name.
+
+    The component must have an output named ``objective``; its inputs take any promoted
+    name of the model (e.g. ``gross_mass``, ``total_cost``).
+    """
+    import importlib
+
+    if ":" in spec:
+        module, _, cls = spec.partition(":")
+        try:
+            return getattr(importlib.import_module(module), cls)
+        except (ImportError, AttributeError) as exc:
+            raise ValueError(f"objective '{spec}' cannot be imported: {exc}") from None
+    eps = registered_objectives()
+    if spec not in eps:
+        raise ValueError(f"objective '{spec}' is not registered under {ENTRY_POINT_GROUP}")
+    return eps[spec].load()

@@ -1,0 +1,238 @@
+"""Command-line interface: ``slv-mdao evaluate | optimize | enumerate | aero | n2 | report``.
+
+Bad input (a malformed case file, an unknown motor id, reversed bounds, a non-finite value)
+prints one line naming the field and the value and exits with code 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from slv_mdao.errors import InputError
+
+EXIT_INPUT_ERROR = 2
+
+
+def _parse_sets(items: Sequence[str] | None) -> dict[str, str]:
+    out = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise InputError("command line", "--set", item, "expected NAME=VALUE")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def _load(args: argparse.Namespace):
+    from slv_mdao.case import load_case
+
+    case = load_case(args.case)
+    sets = _parse_sets(getattr(args, "set", None))
+    return case.with_overrides(sets) if sets else case
+
+
+def _json_safe(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+def format_evaluation(res: dict[str, Any], paper: dict[str, Any] | None = None) -> str:
+    """A readable table of one evaluation, with the paper's values beside where known."""
+    paper = paper or {}
+    s3 = res["stage3"]
+    tr = res["trajectory"]
+    rows = [
+        ("gross lift-off mass", "kg", res["gross_mass_kg"], paper.get("gross_mass")),
+        ("vehicle length", "m", res["length_m"], paper.get("vehicle_length")),
+        ("cost to first launch", "MUSD", res["total_cost_MUSD"], None),
+        ("development time", "month", res["development_time_month"], None),
+        ("stage-3 total mass", "kg", s3["total_mass_kg"], paper.get("stage3_total_mass")),
+        ("stage-3 grain mass", "kg", s3["grain_mass_kg"], paper.get("stage3_grain_mass")),
+        ("stage-3 structural mass", "kg", s3["structural_mass_kg"],
+         paper.get("stage3_structural_mass")),
+        ("stage-3 mass fraction", "-", s3["mass_fraction"], paper.get("stage3_mass_fraction")),
+        ("stage-3 vacuum thrust", "N", s3["thrust_vac_N"], paper.get("stage3_thrust")),
+        ("stage-3 vacuum Isp", "m/s", s3["isp_vac_m_s"], paper.get("stage3_isp")),
+        ("stage-3 expansion ratio", "-", s3["expansion_ratio"],
+         paper.get("stage3_expansion_ratio")),
+        ("stage-3 burn time", "s", s3["burn_time_s"], paper.get("stage3_burn_time")),
+        ("stage-3 exit diameter", "m", s3["exit_diameter_m"], None),
+        ("stage-3 grain fineness", "-", s3["grain_fineness"], None),
+        ("final altitude", "km", tr["final_altitude_m"] / 1e3, None),
+        ("final velocity", "m/s", tr["final_velocity_m_s"], None),
+        ("final flight-path angle", "deg", tr["final_flight_path_angle_deg"], None),
+        ("range", "km", tr["range_km"], None),
+        ("max dynamic pressure", "kPa", tr["max_dynamic_pressure_Pa"] / 1e3, None),
+        ("max axial load factor", "-", tr["max_axial_load_factor"], None),
+        ("max normal load factor", "-", tr["max_normal_load_factor"], None),
+        ("Mach at pitch-over end", "-", tr["pitchover_end_mach"], None),
+        ("lift-off thrust/weight", "-", tr["liftoff_thrust_to_weight"], None),
+        ("stage-3 thrust/weight", "-", tr["stage3_thrust_to_weight"], None),
+    ]
+    d = res["design"]
+    lines = [f"motors: stage 1 = {d['stage1_motor']}, stage 2 = {d['stage2_motor']}",
+             f"{'quantity':<26}{'unit':>7}{'model':>14}{'paper':>12}{'diff':>9}"]
+    for label, unit, val, ref in rows:
+        ref_s = f"{ref:12.5g}" if ref is not None else f"{'':12}"
+        diff = f"{100 * (val / ref - 1):+8.2f}%" if ref else f"{'':9}"
+        lines.append(f"{label:<26}{unit:>7}{val:14.6g}{ref_s}{diff}")
+    lines.append("constraints (g <= 0 feasible):")
+    for name, g in res["constraints"].items():
+        lines.append(f"  {name:<30}{g:+10.4f}  {'ok' if g <= 0 else 'VIOLATED'}")
+    lines.append(f"feasible: {res['feasible']}")
+    return "\n".join(lines)
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from slv_mdao.problem import evaluate, timeseries_of
+
+    case = _load(args)
+    prob, res = evaluate(case, objective=args.objective)
+    if args.timeseries:
+        from slv_mdao.trajectory.trajectory_comp import write_timeseries_csv
+
+        write_timeseries_csv(args.timeseries, timeseries_of(prob))
+    if args.json:
+        print(json.dumps(_json_safe(res), indent=2))
+    else:
+        print(format_evaluation(res, case.paper_reference))
+    return 0
+
+
+def cmd_aero(args: argparse.Namespace) -> int:
+    from slv_mdao.aerodynamics.tables_report import format_tables, plot_tables
+    from slv_mdao.problem import evaluate
+
+    case = _load(args)
+    prob, _ = evaluate(case)
+    mach = prob.model.aero.options["mach"]
+    alpha = prob.model.aero.options["alpha_deg"]
+    cd, cl, sref = (prob.get_val(n) for n in ("CD", "CL", "reference_area"))
+    print(format_tables(mach, alpha, cd, cl, sref))
+    if args.plot:
+        fig = plot_tables(mach, alpha, cd, cl, sref)
+        fig.savefig(args.plot, dpi=120)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def cmd_n2(args: argparse.Namespace) -> int:
+    import openmdao.api as om
+
+    from slv_mdao.problem import build_problem
+
+    case = _load(args)
+    prob = build_problem(case)
+    prob.final_setup()
+    om.n2(prob, outfile=args.out, show_browser=False)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_optimize(args: argparse.Namespace) -> int:
+    from slv_mdao.optimize import optimize
+
+    case = _load(args)
+    result = optimize(case, pop_size=args.pop, generations=args.gen, seed=args.seed,
+                      out_dir=args.out, algorithm=args.algorithm, objective=args.objective,
+                      progress=not args.quiet, report=not args.no_report)
+    from slv_mdao.optimize import format_summary
+
+    print(format_summary(result, case))
+    return 0 if result.get("best") is not None else 1
+
+
+def cmd_enumerate(args: argparse.Namespace) -> int:
+    from slv_mdao.enumerate import enumerate_pairs, format_certificate
+
+    case = _load(args)
+    cert = enumerate_pairs(case, out_dir=args.out, seed=args.seed, workers=args.workers,
+                           budget=args.budget)
+    print(format_certificate(cert))
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from slv_mdao.report import write_report
+
+    path = write_report(Path(args.run_dir), svg=args.svg)
+    print(f"wrote {path}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``slv-mdao``."""
+    p = argparse.ArgumentParser(prog="slv-mdao", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def case_cmd(name: str, help_: str) -> argparse.ArgumentParser:
+        sp = sub.add_parser(name, help=help_)
+        sp.add_argument("case", help="case file (TOML)")
+        sp.add_argument("--set", action="append", metavar="NAME=VALUE",
+                        help="override an initial design value or a parameter")
+        return sp
+
+    ev = case_cmd("evaluate", "run the model once at the case's initial design")
+    ev.add_argument("--json", action="store_true", help="print one JSON object")
+    ev.add_argument("--timeseries", metavar="FILE.csv", help="write the flight's time series")
+    ev.add_argument("--objective", help="objective name overriding the case's")
+    ev.set_defaults(func=cmd_evaluate)
+
+    op = case_cmd("optimize", "optimize with the mixed-variable GA (pymooDriver)")
+    op.add_argument("--pop", type=int, help="population size (default: case)")
+    op.add_argument("--gen", type=int, help="number of generations (default: case)")
+    op.add_argument("--seed", type=int, help="random seed (default: case)")
+    op.add_argument("--out", default=None, help="run folder (default: runs/<case>-<seed>)")
+    op.add_argument("--algorithm", help="MixedVariableGA or PairNichingGA (default: case)")
+    op.add_argument("--objective", help="objective name overriding the case's")
+    op.add_argument("--quiet", action="store_true", help="no progress display")
+    op.add_argument("--no-report", action="store_true", help="do not write the report")
+    op.set_defaults(func=cmd_optimize)
+
+    en = case_cmd("enumerate", "optimize every admissible motor pair: the certificate")
+    en.add_argument("--out", default=None, help="output folder (default: runs/<case>-enumerate)")
+    en.add_argument("--seed", type=int, default=1, help="random seed")
+    en.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes")
+    en.add_argument("--budget", type=int, default=None, help="evaluations per pair")
+    en.set_defaults(func=cmd_enumerate)
+
+    ae = case_cmd("aero", "print (and plot) the aerodynamic tables of the case's vehicle")
+    ae.add_argument("--plot", metavar="FILE.png", help="save a figure of the tables")
+    ae.set_defaults(func=cmd_aero)
+
+    n2 = case_cmd("n2", "write the N2 diagram of the model")
+    n2.add_argument("--out", default="n2.html", help="output HTML file")
+    n2.set_defaults(func=cmd_n2)
+
+    rp = sub.add_parser("report", help="figures and report.md of a run folder")
+    rp.add_argument("run_dir", help="run folder written by optimize")
+    rp.add_argument("--svg", action="store_true", help="also write SVG figures")
+    rp.set_defaults(func=cmd_report)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``slv-mdao``; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"slv-mdao: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT_ERROR
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

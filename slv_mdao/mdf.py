@@ -1,0 +1,111 @@
+"""``LaunchVehicleMDF``: the multidisciplinary-feasible model of the launcher, in one pass.
+
+Data flow (no feedback, so no solver is needed; see ``docs/architecture.md``)::
+
+    design (IVC) -> stage1/stage2 (catalog) -> stage3 (motor sizing) -> structure -> mass
+                 -> geometry -> aero (CD/CL tables) -> trajectory -> constraints, objective
+
+Naming rule: a promoted input name is a physical quantity with one meaning in the whole
+model (``burn_time`` is the third stage's, ``stage1_diameter`` the first stage's), so that
+every discipline reading it sees the same value. Inputs fed by nothing are *parameters*:
+their values come from the case file (``[mission]``, ``[constraints]``, ``[parameters]``,
+the case material) and each can be promoted to a design variable.
+"""
+
+from __future__ import annotations
+
+import openmdao.api as om
+
+from slv_mdao.aerodynamics.aero_tables_comp import AeroTablesComp
+from slv_mdao.case import Case
+from slv_mdao.constraints.constraints_comp import ConstraintsComp
+from slv_mdao.mass.motor_structure_comp import MotorStructureComp
+from slv_mdao.mass.vehicle_length_comp import VehicleLengthComp
+from slv_mdao.mass.vehicle_mass_comp import VehicleMassComp
+from slv_mdao.objectives import BUILTIN_OBJECTIVE_OUTPUTS, load_objective_class
+from slv_mdao.objectives.cost_comp import CostComp
+from slv_mdao.objectives.development_time_comp import DevelopmentTimeComp
+from slv_mdao.propulsion.catalog_motor_comp import CatalogMotorComp
+from slv_mdao.propulsion.solid_motor_comp import SolidMotorComp
+from slv_mdao.trajectory.trajectory_comp import TrajectoryComp
+
+#: Catalog motor output -> promoted input names fed by it (per stage prefix).
+_CATALOG_LINKS = {
+    "motor_mass": ("{s}_motor_mass", "{s}_gross_mass"),
+    "grain_mass": ("{s}_propellant_mass",),
+    "thrust": ("{s}_thrust",),
+    "isp": ("{s}_isp",),
+    "burn_time": ("{s}_burn_time",),
+    "diameter": ("{s}_diameter",),
+    "length": ("{s}_length",),
+    "unit_cost": ("{s}_unit_cost",),
+    "lead_time": ("{s}_lead_time",),
+}
+
+
+class LaunchVehicleMDF(om.Group):
+    """Three-stage solid launcher: design variables to objective and 14 constraints.
+
+    Options
+    -------
+    case : Case
+        The validated case (candidate motors and model choices are structure).
+    objective : str or None
+        Objective name overriding ``case.objective``.
+    """
+
+    def initialize(self) -> None:
+        self.options.declare("case", types=Case, desc="validated design problem")
+        self.options.declare("objective", default=None, allow_none=True,
+                             desc="objective name overriding the case's")
+
+    def setup(self) -> None:
+        case: Case = self.options["case"]
+        model = case.model
+
+        design = self.add_subsystem("design", om.IndepVarComp(), promotes=["*"])
+        for name, var in case.variables.items():
+            design.add_output(name, val=var.initial, units=var.units, desc=var.desc)
+        for slot in ("stage1_motor", "stage2_motor"):
+            design.add_discrete_output(
+                f"{slot}_index", val=case.motor_index(slot, case.initial_motors[slot]),
+                desc=f"0-based index into the ordered {slot} candidates")
+
+        for s, slot in (("stage1", "stage1_motor"), ("stage2", "stage2_motor")):
+            self.add_subsystem(s, CatalogMotorComp(candidates=case.candidates[slot]))
+            self.connect(f"{slot}_index", f"{s}.motor_index")
+
+        self.add_subsystem("stage3", SolidMotorComp(), promotes=["*"])
+        self.add_subsystem("structure", MotorStructureComp(), promotes=["*"])
+        self.add_subsystem("mass", VehicleMassComp(), promotes=["*"])
+        self.add_subsystem("geometry", VehicleLengthComp(), promotes=["*"])
+        self.add_subsystem("aero", AeroTablesComp(), promotes=["*"])
+        self.add_subsystem(
+            "trajectory",
+            TrajectoryComp(atmosphere=model["atmosphere"], gravity=model["gravity"],
+                           aerodynamics=model["aerodynamics"],
+                           kick_steering=model["kick_steering"],
+                           fairing_jettison=model["fairing_jettison"]),
+            promotes=["*"])
+        self.add_subsystem("constraints", ConstraintsComp(), promotes=["*"])
+        self.add_subsystem("cost", CostComp(), promotes=["*"])
+        self.add_subsystem("schedule", DevelopmentTimeComp(), promotes=["*"])
+        objective = self.options["objective"] or case.objective
+        if objective not in BUILTIN_OBJECTIVE_OUTPUTS:
+            self.add_subsystem("user_objective", load_objective_class(objective)(),
+                               promotes=["*"])
+
+        for s in ("stage1", "stage2"):
+            for out, targets in _CATALOG_LINKS.items():
+                for tgt in targets:
+                    self.connect(f"{s}.{out}", tgt.format(s=s))
+        self.connect("grain_mass", ["stage3_grain_mass", "stage3_propellant_mass"])
+        self.connect("structural_mass", "stage3_structural_mass")
+        self.connect("stage3_mass", "stage3_gross_mass")
+        self.connect("thrust_vac", "stage3_thrust")
+        self.connect("isp_vac", "stage3_isp")
+        self.connect("burn_time", "stage3_burn_time")
+        self.connect("exit_area", "stage3_exit_area")
+        self.connect("outer_diameter", "stage3_outer_diameter")
+        # parameters read by several disciplines: one default for all
+        self.set_input_defaults("payload_section_length", 1.4, units="m")

@@ -1,0 +1,211 @@
+"""Build the OpenMDAO problem of a case and evaluate it once (the Python API of the CLI)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import openmdao.api as om
+
+from slv_mdao.case import CONTINUOUS_VARIABLES, Case
+from slv_mdao.constraints.constraints_comp import CASE_LIMIT_INPUTS, CONSTRAINTS
+from slv_mdao.data.materials import load_materials
+from slv_mdao.errors import InputError
+from slv_mdao.mdf import LaunchVehicleMDF
+from slv_mdao.objectives import BUILTIN_OBJECTIVE_OUTPUTS
+
+#: Reference values that scale the objectives to order one for the optimizer.
+OBJECTIVE_REF = {"gross_mass": 2.0e4, "total_cost": 300.0, "development_time": 36.0,
+                 "objective": 1.0}
+
+
+def objective_output(case: Case, objective: str | None = None) -> str:
+    """Promoted output name minimized for ``objective`` (default: the case's)."""
+    name = objective or case.objective
+    return BUILTIN_OBJECTIVE_OUTPUTS.get(name, "objective")
+
+
+def case_input_values(case: Case) -> dict[str, float]:
+    """Values of the model's parameters from the case: mission, limits, material, parameters."""
+    mat = load_materials()["case"][case.model["case_material"]]
+    values: dict[str, float] = {
+        "payload_mass": case.mission["payload_mass"],
+        "instrument_module_mass": case.mission["instrument_module_mass"],
+        "deployment_module_mass": case.mission["deployment_module_mass"],
+        "fairing_mass": case.mission["fairing_mass"],
+        "case_strength": mat["ultimate_strength"],
+        "case_density": mat["density"],
+    }
+    for key, val in case.constraints.items():
+        values[CASE_LIMIT_INPUTS.get(key, key)] = val
+    values.update(case.parameters)
+    return values
+
+
+def build_problem(case: Case, objective: str | None = None, driver: om.Driver | None = None,
+                  reports: bool | str | None = False, **problem_kwargs: Any) -> om.Problem:
+    """A set-up ``om.Problem`` of the case, with the initial design and parameters set.
+
+    Design variables: the two motor indices (integers) and the 13 continuous variables with
+    the case's bounds, scaled to [0, 1]; objective scaled to order one; the 14 constraints
+    of Table 4 as ``g <= 0``.
+
+    Parameters
+    ----------
+    case : Case
+        The validated case.
+    objective : str or None
+        Overrides ``case.objective``.
+    driver : om.Driver or None
+        Driver to attach before setup (``optimize`` passes a configured pymooDriver).
+    reports : bool, str or None
+        OpenMDAO reports (off by default).
+
+    Raises
+    ------
+    InputError
+        If a ``[parameters]`` name of the case is not a free input of the model.
+    """
+    prob = om.Problem(model=LaunchVehicleMDF(case=case, objective=objective), reports=reports,
+                      **problem_kwargs)
+    if driver is not None:
+        prob.driver = driver
+    for slot in ("stage1_motor", "stage2_motor"):
+        prob.model.add_design_var(f"{slot}_index", lower=0,
+                                  upper=len(case.candidates[slot]) - 1)
+    for name, var in case.variables.items():
+        span = var.upper - var.lower
+        prob.model.add_design_var(name, lower=var.lower, upper=var.upper, units=var.units,
+                                  ref0=var.lower, ref=var.upper if span > 0 else var.lower + 1)
+    out = objective_output(case, objective)
+    prob.model.add_objective(out, ref=OBJECTIVE_REF.get(out, 1.0))
+    for name in CONSTRAINTS:
+        prob.model.add_constraint(name, upper=0.0)
+    prob.setup()
+
+    free = _free_inputs(prob)
+    for key in case.parameters:
+        if key not in free:
+            reason = ("is computed by the model or is a design variable, not a parameter"
+                      if key in _all_promoted(prob) or key in CONTINUOUS_VARIABLES
+                      else "unknown parameter (not an input of the model)")
+            raise InputError(case.source, f"parameters.{key}", case.parameters[key], reason)
+    for key, val in case_input_values(case).items():
+        prob.set_val(key, val)
+    return prob
+
+
+def _all_promoted(prob: om.Problem) -> set[str]:
+    meta = prob.model.get_io_metadata(iotypes=("input", "output"), return_rel_names=False)
+    return {m["prom_name"] for m in meta.values()}
+
+
+def _free_inputs(prob: om.Problem) -> set[str]:
+    """Promoted inputs fed by no output (OpenMDAO's automatic IVC): the model's parameters."""
+    meta = prob.model.get_io_metadata(iotypes="input", return_rel_names=False)
+    free = set()
+    for m in meta.values():
+        prom = m["prom_name"]
+        if prob.model.get_source(prom).startswith("_auto_ivc."):
+            free.add(prom)
+    return free
+
+
+def free_inputs(prob: om.Problem) -> dict[str, tuple[Any, str | None, str]]:
+    """The model's parameters: promoted name -> (value, units, description)."""
+    meta = prob.model.get_io_metadata(iotypes="input", metadata_keys=["units", "desc"],
+                                      return_rel_names=False)
+    free = _free_inputs(prob)
+    out = {}
+    for m in meta.values():
+        prom = m["prom_name"]
+        if prom in free and prom not in out:
+            out[prom] = (prob.get_val(prom), m["units"], m["desc"])
+    return out
+
+
+def _f(prob: om.Problem, name: str, units: str | None = None) -> float:
+    val = float(np.asarray(prob.get_val(name, units=units)).ravel()[0])
+    return val if math.isfinite(val) else float("nan")
+
+
+def design_of(prob: om.Problem, case: Case) -> dict[str, Any]:
+    """Current design: motor catalog ids and the continuous variables (case units)."""
+    design: dict[str, Any] = {}
+    for slot in ("stage1_motor", "stage2_motor"):
+        idx = int(prob.get_val(f"{slot}_index"))
+        design[slot] = case.candidates[slot][idx].id
+    for name, var in case.variables.items():
+        design[name] = _f(prob, name, var.units)
+    return design
+
+
+def results_of(prob: om.Problem, case: Case) -> dict[str, Any]:
+    """The evaluation's results as a JSON-ready dict (see ``docs/cli.md``)."""
+    f = lambda n, u=None: _f(prob, n, u)  # noqa: E731
+    res: dict[str, Any] = {
+        "case": case.source,
+        "objective": {"name": case.objective, "output": objective_output(case),
+                      "value": f(objective_output(case))},
+        "gross_mass_kg": f("gross_mass", "kg"),
+        "length_m": f("vehicle_length", "m"),
+        "total_cost_MUSD": f("total_cost", "MUSD"),
+        "development_time_month": f("development_time", "month"),
+        "design": design_of(prob, case),
+        "stage3": {
+            "total_mass_kg": f("stage3_mass", "kg"),
+            "grain_mass_kg": f("grain_mass", "kg"),
+            "structural_mass_kg": f("structural_mass", "kg"),
+            "mass_fraction": f("stage3_mass_fraction"),
+            "thrust_vac_N": f("thrust_vac", "N"),
+            "isp_vac_m_s": f("isp_vac", "m/s"),
+            "burn_time_s": f("burn_time", "s"),
+            "mass_flow_kg_s": f("mass_flow", "kg/s"),
+            "expansion_ratio": f("expansion_ratio"),
+            "throat_diameter_m": f("throat_diameter", "m"),
+            "exit_diameter_m": f("exit_diameter", "m"),
+            "grain_fineness": f("grain_fineness"),
+            "case_wall_thickness_mm": f("case_wall_thickness", "mm"),
+            "structure_breakdown_kg": {k: f(k, "kg") for k in (
+                "cylinder_mass", "dome_mass", "skirt_mass", "insulation_mass", "nozzle_mass",
+                "igniter_mass")},
+        },
+        "trajectory": {
+            "final_altitude_m": f("final_altitude", "m"),
+            "final_velocity_m_s": f("final_velocity", "m/s"),
+            "final_flight_path_angle_deg": f("final_flight_path_angle", "deg"),
+            "range_km": f("final_range", "km"),
+            "max_dynamic_pressure_Pa": f("max_dynamic_pressure", "Pa"),
+            "max_axial_load_factor": f("max_axial_load_factor"),
+            "max_normal_load_factor": f("max_normal_load_factor"),
+            "pitchover_end_mach": f("pitchover_end_mach"),
+            "transonic_alpha_max_deg": f("transonic_alpha_max", "deg"),
+            "liftoff_thrust_to_weight": f("liftoff_thrust_to_weight"),
+            "stage3_thrust_to_weight": f("stage3_thrust_to_weight"),
+            "final_mass_kg": f("final_mass", "kg"),
+            "status": int(f("status")),
+        },
+        "constraints": {name: f(name) for name in CONSTRAINTS},
+    }
+    res["feasible"] = all(v <= 0.0 for v in res["constraints"].values())
+    return res
+
+
+def evaluate(case: Case, objective: str | None = None) -> tuple[om.Problem, dict[str, Any]]:
+    """Run the model once at the case's initial design; return the problem and its results."""
+    prob = build_problem(case, objective=objective)
+    prob.run_model()
+    return prob, results_of(prob, case)
+
+
+def trajectory_inputs(prob: om.Problem) -> dict[str, np.ndarray]:
+    """Current input values of the trajectory component (for re-flying it with a time series)."""
+    comp = prob.model.trajectory
+    meta = comp.get_io_metadata(iotypes="input", return_rel_names=True)
+    return {name: np.asarray(prob.get_val(f"trajectory.{name}")) for name in meta}
+
+
+def timeseries_of(prob: om.Problem) -> dict[str, np.ndarray]:
+    """Time series of the flight at the problem's current point (run the model first)."""
+    return prob.model.trajectory.timeseries(trajectory_inputs(prob))
