@@ -1,0 +1,734 @@
+"""Compiled ascent-trajectory integrator of the three-stage solid launcher (no OpenMDAO).
+
+Equations of motion (paper Eq. 17): 2-D point mass over a spherical, non-rotating Earth,
+
+.. math::
+
+    \\dot V = \\frac{T\\cos\\alpha - D}{m} - g\\sin\\gamma, \\quad
+    \\dot\\gamma = \\frac{T\\sin\\alpha + L}{mV} - \\frac{g\\cos\\gamma}{V}
+                 + \\frac{V\\cos\\gamma}{r}, \\quad
+    \\dot h = V\\sin\\gamma, \\quad \\dot\\varphi = \\frac{V\\cos\\gamma}{r}, \\quad
+    \\dot m = -\\dot m_i,
+
+with ``r = R_e + h``, ``L = C_L q S_ref``, ``D = C_D q S_ref``, ``q = rho V^2 / 2``.
+
+Phases (fixed-step RK4 with a fixed number of steps per phase, so that the outputs are
+smooth functions of the phase durations, which are design variables):
+
+===  =====================  =================  ===========================================
+ #   phase                  duration           attitude
+===  =====================  =================  ===========================================
+ 0   vertical rise          ``t_v``            ``gamma = 90 deg`` held, ``alpha = 0``
+ 1   pitch-over             ``t_m - t_v``      ``alpha = -alpha_max sin^2 f(t)`` (Eq. 24)
+ 2   rest of stage-1 burn   ``t_b1 - t_m``     ``alpha = 0`` (gravity turn)
+ 3   coast 1                ``t_c1``           ``alpha = 0``
+ 4   stage-2 burn           ``t_b2``           ``alpha = 0``
+ 5   coast 2                ``t_c2``           ``alpha = 0``
+ 6   kick (stage-3 burn)    ``t_b3``           'level' (``gamma_dot = 0``) or 'zero_alpha'
+===  =====================  =================  ===========================================
+
+Propulsion: constant vacuum thrust ``T_vac`` and constant mass flow
+``mdot = m_propellant / t_b``; the delivered thrust is ``T = T_vac - p_a A_e`` (``A_e = 0``
+for catalog motors, whose thrust is an effective figure). Staging: each motor's inert mass
+``m_gross - m_propellant`` is dropped at its burnout (separation at the end of burn; the
+stage-3 inert mass stays with the upper mass to insertion). The fairing is dropped at
+stage-1 separation, stage-2 separation or stage-3 ignition. Aerodynamic configuration
+0 (full stack) until stage-1 separation, 1 until fairing jettison, 2 afterwards; power
+state 1 (motor firing) or 0 (coast). Coefficients are bilinear in (Mach, alpha) with both
+clamped to the grid.
+
+Gravity: inverse square ``g = mu / r^2`` with ``mu = 3.986004418e14 m^3/s^2`` and the
+mean Earth radius ``R_e = 6371 km`` (the circular speed at 600 km is then 7562 m/s, the
+figure of constraint C1), or constant ``g0 = 9.80665 m/s^2``, or none. Load factors
+(Eqs. 18-19) are referred to ``g0 = 9.80665 m/s^2``.
+
+The kernel never raises. ``status`` is a bit field:
+1 lift-off thrust-to-weight <= 1; 2 altitude below ground after lift-off (the state is
+then frozen at the impact point with ``h = 0``, ``V = 0``, ``gamma = -90 deg``, and only the
+mass bookkeeping goes on, so the outputs violate the altitude and velocity constraints);
+4 speed below 1 m/s after the vertical rise (denominators use ``max(V, 1 m/s)``);
+8 timing inputs clipped (``t_v < 0``, ``t_m < t_v``, ``t_m > t_b1``, negative coast,
+burn time <= 0, ``a_m <= 0``);
+16 inconsistent masses (propellant > motor mass, non-positive vehicle mass); 32 a
+non-finite state (outputs replaced by finite penalty values: final altitude -1e6 m,
+final velocity 0, ...).
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numba
+import numpy as np
+
+from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
+from slv_mdao.trajectory.atmosphere import MODEL_CODES, properties
+from slv_mdao.trajectory.pitch_program import pitch_program
+
+MU_EARTH = 3.986004418e14
+R_EARTH = 6371.0e3
+G0 = 9.80665
+
+GRAVITY_CODES = {"inverse_square": 0, "constant": 1, "none": 2}
+KICK_CODES = {"level": 0, "zero_alpha": 1}
+FAIRING_CODES = {"stage1_separation": 0, "stage2_separation": 1, "stage3_ignition": 2}
+
+#: Default RK4 steps per phase (vertical, pitch-over, stage-1, coast 1, stage 2, coast 2,
+#: kick), from the convergence study of docs/trajectory.md.
+DEFAULT_STEPS = (6, 100, 60, 4, 60, 40, 40)
+
+#: Names and order of the kernel's output vector.
+OUTPUT_NAMES = (
+    "final_altitude",
+    "final_velocity",
+    "final_flight_path_angle",
+    "final_range",
+    "max_dynamic_pressure",
+    "max_axial_load_factor",
+    "max_normal_load_factor",
+    "pitchover_end_mach",
+    "transonic_alpha_max",
+    "liftoff_thrust_to_weight",
+    "stage3_thrust_to_weight",
+    "final_mass",
+    "status",
+)
+
+#: Columns of the recorded time series.
+TIMESERIES_NAMES = (
+    "t",
+    "phase",
+    "h",
+    "V",
+    "gamma",
+    "range_angle",
+    "mass",
+    "alpha",
+    "mach",
+    "density",
+    "q",
+    "n_x",
+    "n_y",
+    "thrust",
+    "drag",
+)
+
+ST_LIFTOFF = 1
+ST_GROUND = 2
+ST_STALL = 4
+ST_TIMING = 8
+ST_MASS = 16
+ST_NAN = 32
+
+#: Finite penalty outputs returned when the state becomes non-finite.
+PENALTY = np.array([-1.0e6, 0.0, -90.0, 0.0, 1.0e7, 1.0e3, 1.0e3, 10.0, 90.0, 0.0, 0.0, 0.0, 0.0])
+
+
+@numba.njit(cache=True)
+def _locate(grid: np.ndarray, x: float) -> tuple[int, float]:
+    """Lower index and weight of ``x`` in an increasing grid, ``x`` clamped to the grid."""
+    n = grid.shape[0]
+    if x <= grid[0]:
+        return 0, 0.0
+    if x >= grid[n - 1]:
+        return n - 2, 1.0
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if grid[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
+
+
+@numba.njit(cache=True)
+def _bilinear(tab: np.ndarray, i: int, wi: float, j: int, wj: float) -> float:
+    return (1.0 - wi) * ((1.0 - wj) * tab[i, j] + wj * tab[i, j + 1]) + wi * (
+        (1.0 - wj) * tab[i + 1, j] + wj * tab[i + 1, j + 1]
+    )
+
+
+@numba.njit(cache=True)
+def _gravity(r: float, model: int) -> float:
+    if model == 0:
+        return MU_EARTH / (r * r)
+    if model == 1:
+        return G0
+    return 0.0
+
+
+@numba.njit(cache=True)
+def _evaluate(
+    t,
+    x,
+    thrust_vac,
+    exit_area,
+    mdot,
+    alpha_mode,
+    hold_gamma,
+    config,
+    power,
+    t_v,
+    t_m,
+    alpha_max,
+    a_m,
+    mach_grid,
+    alpha_grid,
+    cd,
+    cl,
+    sref,
+    atm_model,
+    grav_model,
+    aero_on,
+    deriv,
+):
+    """Forces and state derivatives at one instant.
+
+    ``alpha_mode``: 0 zero, 1 pitch program, 2 level (``gamma_dot = 0``).
+    Writes ``deriv`` (5) and returns (alpha, mach, rho, q, n_x, n_y, thrust, drag).
+    """
+    v = x[0]
+    gam = x[1]
+    h = x[2]
+    m = max(x[4], 1e-6)
+    r = max(R_EARTH + h, 0.5 * R_EARTH)
+    veff = max(v, 1.0)
+    rho, p_a, _tk, a_snd = properties(h, atm_model)
+    mach = abs(v) / a_snd
+    q = 0.5 * rho * v * v
+    g = _gravity(r, grav_model)
+    thrust = 0.0
+    if power == 1:
+        thrust = max(thrust_vac - p_a * exit_area, 0.0)
+    im, wm = _locate(mach_grid, mach)
+    qs = q * sref[config] if aero_on else 0.0
+    cg = np.cos(gam)
+    sg = np.sin(gam)
+
+    if alpha_mode == 1:
+        alpha = pitch_program(t, t_v, t_m, alpha_max, a_m)
+    elif alpha_mode == 2:
+        alpha = 0.0
+        if thrust > 0.0:
+            need = m * (g - v * v / r) * cg
+            for _ in range(3):
+                ja, wa = _locate(alpha_grid, alpha)
+                lift = qs * _bilinear(cl[config], im, wm, ja, wa)
+                s = (need - lift) / thrust
+                s = min(max(s, -1.0), 1.0)
+                alpha = np.arcsin(s)
+    else:
+        alpha = 0.0
+
+    ja, wa = _locate(alpha_grid, alpha)
+    lift = qs * _bilinear(cl[config], im, wm, ja, wa)
+    drag = qs * _bilinear(cd[config, power], im, wm, ja, wa)
+    sa = np.sin(alpha)
+    ca = np.cos(alpha)
+
+    deriv[0] = (thrust * ca - drag) / m - g * sg
+    if hold_gamma:
+        deriv[1] = 0.0
+    else:
+        deriv[1] = (thrust * sa + lift) / (m * veff) - g * cg / veff + v * cg / r
+    deriv[2] = v * sg
+    deriv[3] = v * cg / r
+    deriv[4] = -mdot if power == 1 else 0.0
+
+    n_x = (thrust + lift * sa - drag * ca) / (m * G0)
+    n_y = (thrust * sa + lift) / (m * G0)
+    return alpha, mach, rho, q, n_x, n_y, thrust, drag
+
+
+@numba.njit(cache=True)
+def simulate_kernel(
+    gross,
+    prop,
+    thrust_vac,
+    burn,
+    exit_area,
+    upper_mass,
+    fairing_mass,
+    t_v,
+    t_m,
+    t_c1,
+    t_c2,
+    alpha_max,
+    a_m,
+    mach_grid,
+    alpha_grid,
+    cd,
+    cl,
+    sref,
+    atm_model,
+    grav_model,
+    aero_on,
+    kick_mode,
+    fairing_event,
+    steps,
+    record,
+):
+    """Fly the seven phases and return the summary outputs and, optionally, the time series.
+
+    Parameters
+    ----------
+    gross, prop, thrust_vac, burn, exit_area : ndarray (3,)
+        Per stage: motor total mass (kg), propellant mass (kg), vacuum/effective thrust
+        (N), burn time (s), nozzle exit area (m**2).
+    upper_mass, fairing_mass : float
+        Mass carried to orbit (payload + modules, kg) and fairing mass (kg).
+    t_v, t_m, t_c1, t_c2 : float
+        End of vertical rise, end of pitch-over (from lift-off), coast 1 and coast 2
+        durations (s).
+    alpha_max : float
+        Largest |alpha| of the pitch-over (rad, positive).
+    a_m : float
+        Launch manoeuvre parameter (-).
+    mach_grid, alpha_grid : ndarray
+        Table grids, Mach (-) and angle of attack (rad), increasing, >= 2 points each.
+    cd : ndarray (3, 2, n_mach, n_alpha)
+        Drag coefficient per configuration and power state (0 coast, 1 firing).
+    cl : ndarray (3, n_mach, n_alpha)
+        Lift coefficient per configuration.
+    sref : ndarray (3,)
+        Reference area per configuration (m**2).
+    atm_model, grav_model, kick_mode, fairing_event : int
+        Codes of ``MODEL_CODES``, ``GRAVITY_CODES``, ``KICK_CODES``, ``FAIRING_CODES``.
+    aero_on : bool
+        Aerodynamic forces on/off.
+    steps : ndarray (7,) of int
+        RK4 steps per phase.
+    record : bool
+        Return the time series (else an empty (0, 15) array).
+
+    Returns
+    -------
+    out : ndarray (13,)
+        Values in the order of ``OUTPUT_NAMES`` (SI, angles in degrees).
+    ts : ndarray (n, 15)
+        Time series at the start of every phase and after every step, columns
+        ``TIMESERIES_NAMES`` (angles in radians).
+    """
+    status = 0
+    nrow = 0
+    for k in range(7):
+        nrow += max(steps[k], 1) + 1
+    ts = np.zeros((nrow if record else 0, 15))
+
+    tb = np.empty(3)
+    mdot = np.empty(3)
+    inert = np.empty(3)
+    for i in range(3):
+        tb[i] = burn[i]
+        if not tb[i] > 1e-3:
+            tb[i] = 1e-3
+            status |= ST_TIMING
+        mdot[i] = prop[i] / tb[i]
+        inert[i] = gross[i] - prop[i]
+        if inert[i] < 0.0 or prop[i] < 0.0:
+            status |= ST_MASS
+    tv = t_v
+    tm = t_m
+    if not tv >= 0.0:
+        tv = 0.0
+        status |= ST_TIMING
+    if tv > tb[0]:
+        tv = tb[0]
+        status |= ST_TIMING
+    if not tm >= tv:
+        tm = tv
+        status |= ST_TIMING
+    if tm > tb[0] * (1.0 + 1e-12):
+        status |= ST_TIMING
+    tm = min(tm, tb[0])
+    c1 = t_c1
+    c2 = t_c2
+    if not c1 >= 0.0:
+        c1 = 0.0
+        status |= ST_TIMING
+    if not c2 >= 0.0:
+        c2 = 0.0
+        status |= ST_TIMING
+    if not a_m > 0.0:
+        status |= ST_TIMING
+
+    durations = np.array([tv, tm - tv, tb[0] - tm, c1, tb[1], c2, tb[2]])
+    stage_of = np.array([0, 0, 0, -1, 1, -1, 2])
+    mode_of = np.array([0, 1, 0, 0, 0, 0, 2 if kick_mode == 0 else 0])
+
+    m0 = gross[0] + gross[1] + gross[2] + upper_mass + fairing_mass
+    if not m0 > 0.0:
+        status |= ST_MASS
+    x = np.array([0.0, 0.5 * np.pi, 0.0, 0.0, m0])
+    config = 0
+    t = 0.0
+
+    _rho0, p0, _t0, _a0 = properties(0.0, atm_model)
+    grav0 = _gravity(R_EARTH, grav_model)
+    t1_sl = max(thrust_vac[0] - p0 * exit_area[0], 0.0)
+    liftoff_tw = t1_sl / (max(m0, 1e-6) * G0)
+    if t1_sl <= max(m0, 1e-6) * grav0:
+        status |= ST_LIFTOFF
+    stage3_tw = 0.0
+
+    qmax = 0.0
+    nxmax = -1e300
+    nymax = 0.0
+    trans_alpha = 0.0
+    po_mach = 0.0
+
+    k1 = np.empty(5)
+    k2 = np.empty(5)
+    k3 = np.empty(5)
+    k4 = np.empty(5)
+    xs = np.empty(5)
+    row = 0
+    crashed = False
+    for ph in range(7):
+        # --- events at the start of the phase -----------------------------------------
+        if ph == 3:
+            x[4] -= inert[0]
+            config = 1
+            if fairing_event == 0:
+                x[4] -= fairing_mass
+                config = 2
+        elif ph == 5:
+            x[4] -= inert[1]
+            if fairing_event == 1:
+                x[4] -= fairing_mass
+                config = 2
+        elif ph == 6 and fairing_event == 2:
+            x[4] -= fairing_mass
+            config = 2
+        if ph >= 3 and not x[4] > 0.0:
+            status |= ST_MASS
+
+        st = stage_of[ph]
+        power = 1 if st >= 0 else 0
+        tvac = thrust_vac[st] if st >= 0 else 0.0
+        ae = exit_area[st] if st >= 0 else 0.0
+        md = mdot[st] if st >= 0 else 0.0
+        amode = mode_of[ph]
+        hold = ph == 0
+        n = max(steps[ph], 1)
+        dt = durations[ph] / n
+
+        for k in range(n + 1):
+            alpha, mach, rho, q, n_x, n_y, thr, drag = _evaluate(
+                t,
+                x,
+                tvac,
+                ae,
+                md,
+                amode,
+                hold,
+                config,
+                power,
+                tv,
+                tm,
+                alpha_max,
+                a_m,
+                mach_grid,
+                alpha_grid,
+                cd,
+                cl,
+                sref,
+                atm_model,
+                grav_model,
+                aero_on,
+                k1,
+            )
+            # --- node bookkeeping ------------------------------------------------------
+            if ph == 6 and k == 0:
+                stage3_tw = thr / (max(x[4], 1e-6) * G0)
+            if q > qmax:
+                qmax = q
+            if n_x > nxmax:
+                nxmax = n_x
+            if abs(n_y) > nymax:
+                nymax = abs(n_y)
+            if 0.8 <= mach <= 1.3 and abs(alpha) > trans_alpha:
+                trans_alpha = abs(alpha)
+            if t > 0.0 and not crashed:
+                if x[2] < 0.0:
+                    # ground impact: the state is frozen there, at rest
+                    status |= ST_GROUND
+                    crashed = True
+                    x[0] = 0.0
+                    x[1] = -0.5 * np.pi
+                    x[2] = 0.0
+                elif ph >= 1 and x[0] < 1.0:
+                    status |= ST_STALL
+            if record:
+                ts[row, 0] = t
+                ts[row, 1] = ph
+                ts[row, 2] = x[2]
+                ts[row, 3] = x[0]
+                ts[row, 4] = x[1]
+                ts[row, 5] = x[3]
+                ts[row, 6] = x[4]
+                ts[row, 7] = alpha
+                ts[row, 8] = mach
+                ts[row, 9] = rho
+                ts[row, 10] = q
+                ts[row, 11] = n_x
+                ts[row, 12] = n_y
+                ts[row, 13] = thr
+                ts[row, 14] = drag
+                row += 1
+            if k == n:
+                if ph == 1:
+                    po_mach = mach
+                break
+            # --- RK4 step --------------------------------------------------------------
+            for j in range(5):
+                xs[j] = x[j] + 0.5 * dt * k1[j]
+            _evaluate(
+                t + 0.5 * dt,
+                xs,
+                tvac,
+                ae,
+                md,
+                amode,
+                hold,
+                config,
+                power,
+                tv,
+                tm,
+                alpha_max,
+                a_m,
+                mach_grid,
+                alpha_grid,
+                cd,
+                cl,
+                sref,
+                atm_model,
+                grav_model,
+                aero_on,
+                k2,
+            )
+            for j in range(5):
+                xs[j] = x[j] + 0.5 * dt * k2[j]
+            _evaluate(
+                t + 0.5 * dt,
+                xs,
+                tvac,
+                ae,
+                md,
+                amode,
+                hold,
+                config,
+                power,
+                tv,
+                tm,
+                alpha_max,
+                a_m,
+                mach_grid,
+                alpha_grid,
+                cd,
+                cl,
+                sref,
+                atm_model,
+                grav_model,
+                aero_on,
+                k3,
+            )
+            for j in range(5):
+                xs[j] = x[j] + dt * k3[j]
+            _evaluate(
+                t + dt,
+                xs,
+                tvac,
+                ae,
+                md,
+                amode,
+                hold,
+                config,
+                power,
+                tv,
+                tm,
+                alpha_max,
+                a_m,
+                mach_grid,
+                alpha_grid,
+                cd,
+                cl,
+                sref,
+                atm_model,
+                grav_model,
+                aero_on,
+                k4,
+            )
+            if not crashed:
+                for j in range(5):
+                    x[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            t += dt
+
+    out = np.empty(13)
+    out[0] = x[2]
+    out[1] = x[0]
+    out[2] = np.degrees(x[1])
+    out[3] = R_EARTH * x[3]
+    out[4] = qmax
+    out[5] = nxmax
+    out[6] = nymax
+    out[7] = po_mach
+    out[8] = np.degrees(trans_alpha)
+    out[9] = liftoff_tw
+    out[10] = stage3_tw
+    out[11] = x[4]
+    finite = True
+    for j in range(12):
+        if not np.isfinite(out[j]):
+            finite = False
+    if not finite:
+        status |= ST_NAN
+        for j in range(12):
+            out[j] = PENALTY[j]
+    out[12] = status
+    return out, ts
+
+
+# Scalar inputs: name -> (default, units, desc). Defaults are the paper's Table 6 point.
+_STAGE_DEFAULTS = {
+    1: (16779.0, 15000.0, 469054.0, 2314.0, 74.0),
+    2: (5607.0, 5080.0, 220345.0, 2776.0, 64.0),
+    3: (893.6, 762.1, 33820.0, 2702.8, 60.9),
+}
+SCALAR_INPUTS: dict[str, tuple[float, str | None, str]] = {}
+for _i, (_mg, _mp, _th, _isp, _tb) in _STAGE_DEFAULTS.items():
+    SCALAR_INPUTS.update(
+        {
+            f"stage{_i}_gross_mass": (_mg, "kg", f"stage-{_i} motor total mass (grain + inert)"),
+            f"stage{_i}_propellant_mass": (_mp, "kg", f"stage-{_i} propellant (grain) mass"),
+            f"stage{_i}_thrust": (_th, "N", f"stage-{_i} vacuum (or catalog effective) thrust"),
+            f"stage{_i}_isp": (
+                _isp,
+                "m/s",
+                f"stage-{_i} vacuum specific impulse (not used by the integration: mass flow "
+                "is propellant mass / burn time)",
+            ),
+            f"stage{_i}_burn_time": (_tb, "s", f"stage-{_i} burn time"),
+            f"stage{_i}_exit_area": (
+                0.0,
+                "m**2",
+                f"stage-{_i} nozzle exit area (thrust = vacuum thrust - p_a * exit area)",
+            ),
+        }
+    )
+SCALAR_INPUTS.update(
+    {
+        "upper_mass": (200.0, "kg", "payload + instrument + deployment modules, carried to orbit"),
+        "fairing_mass": (50.0, "kg", "payload fairing mass"),
+        "vertical_time": (3.01, "s", "end of the vertical rise t_v (from lift-off)"),
+        "pitchover_end_time": (21.57, "s", "end of the pitch-over t_m (from lift-off)"),
+        "coast1_time": (4.46, "s", "coast between stage-1 burnout and stage-2 ignition"),
+        "coast2_time": (372.61, "s", "coast between stage-2 burnout and stage-3 ignition"),
+        "alpha_max": (5.731, "deg", "largest |angle of attack| of the pitch-over (positive)"),
+        "maneuver_param": (0.319, None, "launch manoeuvre parameter a_m (Eq. 26)"),
+    }
+)
+
+
+def _check_choice(name: str, value: str, choices: Mapping[str, int]) -> int:
+    if value not in choices:
+        raise ValueError(f"{name}={value!r}: choose from {sorted(choices)}")
+    return choices[value]
+
+
+def simulate(
+    inputs: Mapping[str, Any],
+    *,
+    mach: Sequence[float] = DEFAULT_MACH,
+    alpha_deg: Sequence[float] = DEFAULT_ALPHA_DEG,
+    atmosphere: str = "us1976",
+    gravity: str = "inverse_square",
+    aerodynamics: bool = True,
+    kick_steering: str = "level",
+    fairing_jettison: str = "stage2_separation",
+    steps: Sequence[int] = DEFAULT_STEPS,
+    record: bool = False,
+) -> tuple[dict[str, float], dict[str, np.ndarray] | None]:
+    """Fly one trajectory from a mapping of the component's inputs (SI, degrees).
+
+    Parameters
+    ----------
+    inputs
+        Values keyed like the :class:`TrajectoryComp` inputs; scalar inputs that are
+        missing take the component defaults (Table 6 point); ``CD``, ``CL`` and
+        ``reference_area`` are required.
+    mach, alpha_deg, atmosphere, gravity, aerodynamics, kick_steering, fairing_jettison, steps
+        Model choices, as the component options.
+    record
+        Also return the time series.
+
+    Returns
+    -------
+    outputs
+        Dict keyed by the component's output names.
+    timeseries
+        ``None`` unless ``record``; else a dict of arrays keyed by ``TIMESERIES_NAMES``
+        (``gamma``, ``alpha`` and ``range_angle`` in degrees, the rest SI).
+    """
+    val = {k: float(np.asarray(inputs.get(k, d[0])).ravel()[0]) for k, d in SCALAR_INPUTS.items()}
+    mach_grid = np.ascontiguousarray(mach, dtype=float)
+    alpha_grid = np.radians(np.ascontiguousarray(alpha_deg, dtype=float))
+    nm, na = mach_grid.size, alpha_grid.size
+    cd = np.ascontiguousarray(np.asarray(inputs["CD"], dtype=float).reshape(3, 2, nm, na))
+    cl = np.ascontiguousarray(np.asarray(inputs["CL"], dtype=float).reshape(3, nm, na))
+    sref = np.ascontiguousarray(np.asarray(inputs["reference_area"], dtype=float).reshape(3))
+
+    def stage(field: str) -> np.ndarray:
+        return np.array([val[f"stage{i}_{field}"] for i in (1, 2, 3)])
+
+    steps_arr = np.asarray(steps, dtype=np.int64)
+    if steps_arr.shape != (7,):
+        raise ValueError("steps must hold 7 integers (one per phase)")
+    out, ts = simulate_kernel(
+        stage("gross_mass"),
+        stage("propellant_mass"),
+        stage("thrust"),
+        stage("burn_time"),
+        stage("exit_area"),
+        val["upper_mass"],
+        val["fairing_mass"],
+        val["vertical_time"],
+        val["pitchover_end_time"],
+        val["coast1_time"],
+        val["coast2_time"],
+        np.radians(val["alpha_max"]),
+        val["maneuver_param"],
+        mach_grid,
+        alpha_grid,
+        cd,
+        cl,
+        sref,
+        _check_choice("atmosphere", atmosphere, MODEL_CODES),
+        _check_choice("gravity", gravity, GRAVITY_CODES),
+        bool(aerodynamics),
+        _check_choice("kick_steering", kick_steering, KICK_CODES),
+        _check_choice("fairing_jettison", fairing_jettison, FAIRING_CODES),
+        steps_arr,
+        bool(record),
+    )
+    outputs = {name: float(out[i]) for i, name in enumerate(OUTPUT_NAMES)}
+    series = None
+    if record:
+        series = {name: ts[:, j].copy() for j, name in enumerate(TIMESERIES_NAMES)}
+        for name in ("gamma", "alpha", "range_angle"):
+            series[name] = np.degrees(series[name])
+    return outputs, series
+
+
+def write_timeseries_csv(path: str, ts: Mapping[str, np.ndarray]) -> None:
+    """Write a time series dict (from :func:`simulate` or ``timeseries``) as CSV."""
+    names = list(ts)
+    data = np.column_stack([np.asarray(ts[n], dtype=float) for n in names])
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(names)
+        writer.writerows(data.tolist())

@@ -1,0 +1,164 @@
+"""OpenMDAO component around the compiled ascent-trajectory kernel.
+
+Flies the vehicle from lift-off to the end of the third-stage burn (paper Eqs. 17-26) with
+:func:`slv_mdao.trajectory.kernel.simulate_kernel` and exposes what the constraints of
+Table 4 need (final altitude, velocity and flight-path angle, dynamic pressure, load
+factors, Mach at the end of the pitch-over, angle of attack in the transonic range,
+thrust-to-weight ratios). Equations, assumptions and sources: the kernel's docstring and
+``docs/trajectory.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import openmdao.api as om
+
+from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
+from slv_mdao.trajectory.atmosphere import MODEL_CODES
+from slv_mdao.trajectory.kernel import (
+    DEFAULT_STEPS,
+    FAIRING_CODES,
+    GRAVITY_CODES,
+    KICK_CODES,
+    SCALAR_INPUTS,
+    simulate,
+    write_timeseries_csv,
+)
+
+__all__ = ["TrajectoryComp", "simulate", "write_timeseries_csv"]
+
+
+_OUTPUTS: dict[str, tuple[str | None, str]] = {
+    "final_altitude": ("m", "altitude at the end of the kick (stage-3 burnout)"),
+    "final_velocity": ("m/s", "inertial (= relative, non-rotating Earth) speed at the end"),
+    "final_flight_path_angle": ("deg", "flight-path angle at the end"),
+    "final_range": ("m", "ground range along the surface (R_e * range angle)"),
+    "max_dynamic_pressure": ("Pa", "largest dynamic pressure of the flight"),
+    "max_axial_load_factor": (None, "largest n_x = (T + L sin a - D cos a)/(m g0)"),
+    "max_normal_load_factor": (None, "largest |n_y| = |T sin a + L|/(m g0)"),
+    "pitchover_end_mach": (None, "Mach number at the end of the pitch-over t_m"),
+    "transonic_alpha_max": ("deg", "largest |alpha| while 0.8 <= Mach <= 1.3"),
+    "liftoff_thrust_to_weight": (None, "stage-1 sea-level thrust / (lift-off mass g0)"),
+    "stage3_thrust_to_weight": (None, "stage-3 thrust / (mass at stage-3 ignition g0)"),
+    "final_mass": ("kg", "mass at the end (upper mass + stage-3 inert [+ fairing])"),
+    "status": (None, "kernel status bit field (0 ok), as a float"),
+}
+
+
+class TrajectoryComp(om.ExplicitComponent):
+    """Ascent trajectory of the three-stage solid launcher (paper Eqs. 17-26).
+
+    2-D point mass over a spherical non-rotating Earth, seven phases (vertical rise,
+    sin^2 pitch-over, stage-1 gravity turn, coast 1, stage-2 burn, coast 2, kick), fixed-step
+    RK4 with a fixed number of steps per phase. Thrust ``T = T_vac - p_a A_e``, mass flow
+    ``m_p / t_b``; inert masses dropped at each burnout; fairing at the event chosen by
+    ``fairing_jettison``; aerodynamic forces from ``CD``/``CL`` tables in (Mach, alpha)
+    per configuration (0 full stack, 1 after stage-1 separation, 2 after fairing jettison)
+    and power state. Lift-off mass = sum of stage gross masses + upper mass + fairing.
+
+    Partials: finite difference (``method='fd'``), because the kernel is compiled with
+    numba and cannot take complex numbers.
+
+    Options
+    -------
+    mach, alpha_deg : grids of the aerodynamic tables (Mach -, angle of attack deg).
+    atmosphere : 'us1976' | 'exponential' | 'vacuum'.
+    gravity : 'inverse_square' | 'constant' | 'none'.
+    aerodynamics : aerodynamic forces on/off.
+    kick_steering : 'level' (alpha such that gamma_dot = 0) | 'zero_alpha'.
+    fairing_jettison : 'stage1_separation' | 'stage2_separation' | 'stage3_ignition'.
+    steps : RK4 steps for each of the 7 phases.
+    """
+
+    def initialize(self) -> None:
+        """Declare the structural / model-choice options."""
+        self.options.declare("mach", default=DEFAULT_MACH, desc="Mach grid of the aero tables (-)")
+        self.options.declare(
+            "alpha_deg", default=DEFAULT_ALPHA_DEG, desc="angle-of-attack grid of the tables (deg)"
+        )
+        self.options.declare("atmosphere", default="us1976", values=sorted(MODEL_CODES))
+        self.options.declare("gravity", default="inverse_square", values=sorted(GRAVITY_CODES))
+        self.options.declare("aerodynamics", default=True, types=bool)
+        self.options.declare("kick_steering", default="level", values=sorted(KICK_CODES))
+        self.options.declare(
+            "fairing_jettison", default="stage2_separation", values=sorted(FAIRING_CODES)
+        )
+        self.options.declare(
+            "steps", default=DEFAULT_STEPS, desc="RK4 steps per phase (7 integers)"
+        )
+
+    def setup(self) -> None:
+        """Declare inputs, outputs and finite-difference partials."""
+        nm = len(self.options["mach"])
+        na = len(self.options["alpha_deg"])
+        if nm < 2 or na < 2:
+            raise ValueError("the Mach and alpha grids need at least 2 points each")
+        if len(self.options["steps"]) != 7:
+            raise ValueError("steps must hold 7 integers (one per phase)")
+        for name, (default, units, desc) in SCALAR_INPUTS.items():
+            self.add_input(name, val=default, units=units, desc=desc)
+        self.add_input(
+            "CD",
+            val=np.zeros((3, 2, nm, na)),
+            units=None,
+            desc="drag coefficient [configuration, power off/on, Mach, alpha]",
+        )
+        self.add_input(
+            "CL",
+            val=np.zeros((3, nm, na)),
+            units=None,
+            desc="lift coefficient [configuration, Mach, alpha]",
+        )
+        self.add_input(
+            "reference_area",
+            val=np.full(3, np.pi * 1.39**2 / 4.0),
+            units="m**2",
+            desc="aerodynamic reference area per configuration",
+        )
+        for name, (units, desc) in _OUTPUTS.items():
+            self.add_output(name, val=0.0, units=units, desc=desc)
+        self.declare_partials(of="*", wrt="*", method="fd")
+
+    def _simulate(self, inputs: Any, record: bool):
+        opt = self.options
+        names = list(SCALAR_INPUTS) + ["CD", "CL", "reference_area"]
+        values = {k: inputs[k] for k in names if not isinstance(inputs, Mapping) or k in inputs}
+        return simulate(
+            values,
+            mach=opt["mach"],
+            alpha_deg=opt["alpha_deg"],
+            atmosphere=opt["atmosphere"],
+            gravity=opt["gravity"],
+            aerodynamics=opt["aerodynamics"],
+            kick_steering=opt["kick_steering"],
+            fairing_jettison=opt["fairing_jettison"],
+            steps=opt["steps"],
+            record=record,
+        )
+
+    def compute(self, inputs, outputs) -> None:
+        """Fly the trajectory and write the summary outputs."""
+        res, _ = self._simulate(inputs, record=False)
+        for name in _OUTPUTS:
+            outputs[name] = res[name]
+
+    def timeseries(self, inputs: Any) -> dict[str, np.ndarray]:
+        """Time series of one flight with this component's options.
+
+        Parameters
+        ----------
+        inputs
+            Mapping of input name to value (SI, degrees), e.g. a dict or the component's
+            own inputs vector; missing scalars take the defaults (Table 6 point).
+
+        Returns
+        -------
+        dict
+            Arrays keyed by ``TIMESERIES_NAMES`` (angles in degrees).
+        """
+        _, ts = self._simulate(inputs, record=True)
+        assert ts is not None
+        return ts
