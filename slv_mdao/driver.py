@@ -1,0 +1,128 @@
+"""``RobustPymooDriver``: OpenMDAO's pymooDriver where a failed evaluation is just infeasible.
+
+Stock ``om.pymooDriver`` (3.44-3.45) catches an exception raised in one evaluation, sets
+that case's F/G/H to NaN, stores the exception and re-raises it after the whole run, so a
+single bad design point loses the optimization's result. Here the failure is handled at
+the driver's model-run level, the one place every evaluation passes through
+(``Driver._run_solve_nonlinear``, called inside the driver's recording context):
+
+- an ``om.AnalysisError`` (or any other ``Exception``, counted separately and reported) or
+  a non-finite objective/constraint marks the evaluation *failed*;
+- the objective and constraint values that pymoo then reads are finite penalties (every
+  ``G`` row at ``failure_violation``, ``F`` at ``failure_objective``), so the point ranks
+  below every evaluated design in pymoo's feasibility-first survival and the run goes on;
+- the case is still recorded, with ``success = 0`` and the error in ``msg``, so
+  ``om.CaseReader`` lists every evaluated case and tells the failed ones apart.
+"""
+
+from __future__ import annotations
+
+import traceback
+
+import numpy as np
+import openmdao.api as om
+from openmdao.utils.record_util import create_local_meta
+
+
+class RobustPymooDriver(om.pymooDriver):
+    """``om.pymooDriver`` that turns a failed evaluation into an infeasible point.
+
+    Options (beyond pymooDriver's)
+    -------------------------------
+    failure_violation : float
+        Scaled constraint value reported for every constraint of a failed evaluation.
+    failure_objective : float
+        Scaled objective value reported for a failed evaluation.
+    catch : {'all', 'analysis_error'}
+        Which exceptions are turned into infeasible points; with ``'analysis_error'`` any
+        other exception propagates (useful when debugging a model).
+
+    Attributes
+    ----------
+    failure_counts : dict
+        ``{'analysis_error': n, 'other_exception': n, 'non_finite': n}`` for the last run.
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.failure_counts = {"analysis_error": 0, "other_exception": 0, "non_finite": 0}
+        self._eval_meta = {"success": 1, "msg": ""}
+
+    def _declare_options(self):
+        super()._declare_options()
+        self.options.declare("failure_violation", default=1.0e3, types=float,
+                             desc="scaled constraint value of a failed evaluation")
+        self.options.declare("failure_objective", default=1.0e6, types=float,
+                             desc="scaled objective value of a failed evaluation")
+        self.options.declare("catch", default="all", values=("all", "analysis_error"),
+                             desc="exceptions turned into infeasible points")
+
+    def _get_name(self):
+        return "RobustPymooDriver_" + self.options["optimizer"]
+
+    def run(self):
+        """Run the optimization; failed evaluations count as infeasible, never abort."""
+        self.failure_counts = {"analysis_error": 0, "other_exception": 0, "non_finite": 0}
+        return super().run()
+
+    def _run_solve_nonlinear(self):
+        self._eval_meta = {"success": 1, "msg": ""}
+        try:
+            super()._run_solve_nonlinear()
+        except om.AnalysisError:
+            self.failure_counts["analysis_error"] += 1
+            self._eval_meta = {"success": 0, "msg": traceback.format_exc(limit=4)}
+            self._problem().model._clear_iprint()
+            return
+        except Exception:
+            if self.options["catch"] != "all":
+                raise
+            self.failure_counts["other_exception"] += 1
+            self._eval_meta = {"success": 0, "msg": traceback.format_exc(limit=6)}
+            self._problem().model._clear_iprint()
+            return
+        vals = list(super().get_objective_values().values())
+        vals += list(super().get_constraint_values().values())
+        if not all(np.all(np.isfinite(v)) for v in vals):
+            self.failure_counts["non_finite"] += 1
+            self._eval_meta = {"success": 0, "msg": "non-finite objective or constraint"}
+
+    @property
+    def last_evaluation_failed(self) -> bool:
+        """True when the latest model evaluation failed."""
+        return not self._eval_meta["success"]
+
+    def get_objective_values(self, driver_scaling=True):
+        """Objective values; the failure penalty after a failed evaluation."""
+        vals = super().get_objective_values(driver_scaling=driver_scaling)
+        if self.last_evaluation_failed:
+            return {k: np.full_like(np.asarray(v, dtype=float), self.options["failure_objective"])
+                    for k, v in vals.items()}
+        return vals
+
+    def get_constraint_values(self, ctype="all", lintype="all", driver_scaling=True,
+                              viol=False):
+        """Constraint values; after a failed evaluation, beyond every bound by the penalty."""
+        vals = super().get_constraint_values(ctype=ctype, lintype=lintype,
+                                             driver_scaling=driver_scaling, viol=viol)
+        if not self.last_evaluation_failed:
+            return vals
+        out = {}
+        pen = self.options["failure_violation"]
+        for name, v in vals.items():
+            meta = self._cons[name]
+            v = np.asarray(v, dtype=float)
+            upper = meta["upper"] if meta["upper"] is not None else np.inf
+            lower = meta["lower"] if meta["lower"] is not None else -np.inf
+            if meta["equals"] is not None:
+                out[name] = np.asarray(meta["equals"]) + pen + np.zeros_like(v)
+            elif np.all(np.isfinite(upper)):
+                out[name] = np.asarray(upper) + pen + np.zeros_like(v)
+            else:
+                out[name] = np.asarray(lower) - pen + np.zeros_like(v)
+        return out
+
+    def _get_recorder_metadata(self, case_name):
+        meta = create_local_meta(case_name)
+        meta.update(self._eval_meta)
+        return meta

@@ -1,0 +1,233 @@
+"""``optimize``: the mixed-variable GA on the MDF model through OpenMDAO's pymooDriver.
+
+Flow: ``build_problem(case, driver=RobustPymooDriver(...))`` -> a ``SqliteRecorder`` on the
+driver (every evaluated case: design variables, objective, constraints, success flag) ->
+``run_driver`` once -> ``result.json`` in the run folder with the best feasible design.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import openmdao.api as om
+from pymoo.core.callback import Callback
+
+from slv_mdao.case import Case
+from slv_mdao.driver import RobustPymooDriver
+from slv_mdao.errors import InputError
+from slv_mdao.problem import build_problem, objective_output, results_of
+
+RECORDER_FILE = "cases.sqlite"
+RESULT_FILE = "result.json"
+
+
+class ProgressCallback(Callback):
+    """Per-generation progress: evaluations, best feasible objective, smallest violation.
+
+    Also keeps the per-generation history (``self.history``) written to ``result.json``.
+    """
+
+    def __init__(self, stream=None, every: int = 1, objective_ref: float = 1.0) -> None:
+        super().__init__()
+        self.stream = stream
+        self.every = max(1, every)
+        self.objective_ref = objective_ref
+        self.history: list[dict[str, float]] = []
+        self.t0 = time.perf_counter()
+
+    def notify(self, algorithm) -> None:
+        pop = algorithm.pop
+        cv = pop.get("CV").ravel()
+        f = pop.get("F").ravel()
+        feas = cv <= 0.0
+        best = float(np.min(f[feas])) * self.objective_ref if np.any(feas) else math.nan
+        row = {
+            "generation": int(algorithm.n_gen),
+            "evaluations": int(algorithm.evaluator.n_eval),
+            "best_feasible": best,
+            "mean_objective": float(np.mean(f[np.isfinite(f)])) * self.objective_ref,
+            "min_violation": float(np.min(cv)),
+            "n_feasible": int(np.sum(feas)),
+            "wall_s": time.perf_counter() - self.t0,
+        }
+        self.history.append(row)
+        if self.stream is not None and (row["generation"] % self.every == 0
+                                        or row["generation"] == 1):
+            best_s = f"{best:12.1f}" if math.isfinite(best) else f"{'none':>12}"
+            print(f"gen {row['generation']:4d}  evals {row['evaluations']:6d}  "
+                  f"best feasible {best_s}  min violation {row['min_violation']:9.3g}  "
+                  f"feasible {row['n_feasible']:3d}/{len(pop)}  {row['wall_s']:7.1f} s",
+                  file=self.stream, flush=True)
+
+
+def make_driver(case: Case, pop_size: int, generations: int, seed: int,
+                algorithm: str, callback: Callback | None = None) -> RobustPymooDriver:
+    """A configured ``RobustPymooDriver`` for the case's GA settings."""
+    driver = RobustPymooDriver(optimizer="MixedVariableGA", disp=False)
+    driver.alg_settings["pop_size"] = pop_size
+    if algorithm == "PairNichingGA":
+        from slv_mdao.search import pair_niching_settings
+
+        driver.alg_settings.update(pair_niching_settings(case))
+    driver.run_settings["termination"] = ("n_gen", generations)
+    driver.run_settings["seed"] = seed
+    driver.run_settings["verbose"] = False
+    if callback is not None:
+        driver.run_settings["callback"] = callback
+    rec = driver.recording_options
+    rec["record_desvars"] = True
+    rec["record_objectives"] = True
+    rec["record_constraints"] = True
+    rec["record_inputs"] = False
+    rec["includes"] = []
+    return driver
+
+
+def optimize(case: Case, pop_size: int | None = None, generations: int | None = None,
+             seed: int | None = None, out_dir: str | Path | None = None,
+             algorithm: str | None = None, objective: str | None = None,
+             progress: bool = True, report: bool = False) -> dict[str, Any]:
+    """Optimize the case with the mixed-variable GA; write the run folder.
+
+    Parameters
+    ----------
+    case : Case
+        The validated case.
+    pop_size, generations, seed, algorithm : optional
+        Override the case's ``[optimizer]`` settings.
+    out_dir : path or None
+        Run folder (default ``runs/<case stem>-<algorithm>-s<seed>``); holds
+        ``cases.sqlite`` (every evaluated case), ``result.json`` and a copy of the case.
+    objective : str or None
+        Overrides the case's objective.
+    progress : bool
+        Print one progress line per generation to standard error.
+    report : bool
+        Write the figures and ``report.md`` at the end.
+
+    Returns
+    -------
+    dict
+        The content of ``result.json``.
+    """
+    opt = case.optimizer
+    pop_size = opt.pop_size if pop_size is None else pop_size
+    generations = opt.generations if generations is None else generations
+    seed = opt.seed if seed is None else seed
+    algorithm = algorithm or opt.algorithm
+    for fld, val, lo in (("--pop", pop_size, 2), ("--gen", generations, 1), ("--seed", seed, 0)):
+        if val < lo:
+            raise InputError("command line", fld, val, f"must be >= {lo}")
+    if algorithm not in ("MixedVariableGA", "PairNichingGA"):
+        raise InputError("command line", "--algorithm", algorithm,
+                         "must be MixedVariableGA or PairNichingGA")
+    if objective is not None:
+        from dataclasses import replace
+
+        case = replace(case, objective=objective)
+    stem = Path(case.source).stem
+    out = Path(out_dir) if out_dir is not None else Path("runs") / f"{stem}-{algorithm}-s{seed}"
+    out.mkdir(parents=True, exist_ok=True)
+    rec_path = out / RECORDER_FILE
+    if rec_path.exists():
+        rec_path.unlink()
+    if Path(case.source).is_file():
+        shutil.copyfile(case.source, out / "case.toml")
+
+    from slv_mdao.problem import OBJECTIVE_REF
+
+    obj_name = objective_output(case)
+    callback = ProgressCallback(stream=sys.stderr if progress else None,
+                                every=max(1, generations // 40),
+                                objective_ref=OBJECTIVE_REF.get(obj_name, 1.0))
+    driver = make_driver(case, pop_size, generations, seed, algorithm, callback)
+    driver.add_recorder(om.SqliteRecorder(str(rec_path)))
+    prob = build_problem(case, driver=driver)
+    t0 = time.perf_counter()
+    prob.run_driver()
+    wall = time.perf_counter() - t0
+    prob.cleanup()
+
+    res_now = results_of(prob, case)
+    n_evals = driver.iter_count
+    best = res_now if (not driver.fail and res_now["feasible"]) else None
+    result = {
+        "case": case.source,
+        "title": case.title,
+        "algorithm": algorithm,
+        "objective": obj_name,
+        "pop_size": pop_size,
+        "generations": generations,
+        "seed": seed,
+        "evaluations": n_evals,
+        "failed_evaluations": dict(driver.failure_counts),
+        "wall_time_s": wall,
+        "time_per_evaluation_ms": 1e3 * wall / max(n_evals, 1),
+        "recorder": str(rec_path),
+        "best": best,
+        "final_point": res_now,
+        "history": callback.history,
+        "paper_reference": case.paper_reference,
+    }
+    if best is not None:
+        result["best_objective"] = best["objective"]["value"]
+        result["margins"] = {k: -v for k, v in best["constraints"].items()}
+    (out / RESULT_FILE).write_text(json.dumps(_finite(result), indent=2))
+    if report:
+        try:
+            from slv_mdao.report import write_report
+
+            write_report(out)
+        except ImportError:
+            pass
+    result["out_dir"] = str(out)
+    return result
+
+
+def _finite(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def format_summary(result: dict[str, Any], case: Case) -> str:
+    """Final summary: best design side by side with the paper's Table 6 / gross mass."""
+    paper = case.paper_reference
+    lines = [f"{result['algorithm']}: {result['evaluations']} evaluations in "
+             f"{result['wall_time_s']:.1f} s ({result['time_per_evaluation_ms']:.2f} ms each), "
+             f"failed: {sum(result['failed_evaluations'].values())}",
+             f"run folder: {result.get('out_dir', '')}"]
+    best = result["best"]
+    if best is None:
+        lines.append("no feasible design found; the final point is in result.json")
+        return "\n".join(lines)
+    d = best["design"]
+    lines.append(f"{'':<22}{'this run':>14}{'paper':>12}")
+    table6 = {"stage1_motor": 12, "stage2_motor": 22, "motor_length": 0.90,
+              "motor_diameter": 0.83, "chamber_pressure": 77.42e5, "exit_pressure": 0.133e5,
+              "grain_shape_coeff": 1.14, "burn_rate": 6.71e-3, "grain_density": 1683.1,
+              "vertical_time": 3.01, "pitchover_end_time": 21.57, "coast1_time": 4.46,
+              "coast2_time": 372.61, "alpha_max": 5.731, "maneuver_param": 0.319}
+    for k, v in d.items():
+        lines.append(f"{k:<22}{v:14.5g}{table6.get(k, float('nan')):12.5g}")
+    lines.append(f"{'gross mass (kg)':<22}{best['gross_mass_kg']:14.1f}"
+                 f"{paper.get('gross_mass', float('nan')):12.1f}")
+    lines.append(f"{'length (m)':<22}{best['length_m']:14.2f}"
+                 f"{paper.get('vehicle_length', float('nan')):12.2f}")
+    lines.append(f"{'stage-3 mass (kg)':<22}{best['stage3']['total_mass_kg']:14.1f}"
+                 f"{paper.get('stage3_total_mass', float('nan')):12.1f}")
+    tight = sorted(best["constraints"].items(), key=lambda kv: -kv[1])[:4]
+    lines.append("tightest constraints (margin): "
+                 + ", ".join(f"{k} {-v:+.3f}" for k, v in tight))
+    return "\n".join(lines)
