@@ -1,0 +1,187 @@
+"""OpenMDAO component: drag and lift tables of the three flight configurations."""
+
+from __future__ import annotations
+
+import numpy as np
+import openmdao.api as om
+
+from slv_mdao.aerodynamics.body_buildup import launcher_aero_tables
+from slv_mdao.aerodynamics.grids import CONFIGURATIONS, DEFAULT_ALPHA_DEG, DEFAULT_MACH
+
+_N_CONFIG = len(CONFIGURATIONS)
+
+
+class AeroTablesComp(om.ExplicitComponent):
+    """Semi-empirical CD/CL tables of a slender three-stage launcher (replaces Missile DATCOM).
+
+    A component build-up (skin friction with compressibility and roughness, ogive-nose and
+    transition wave drag, base drag coasting/firing, hemispherical payload forebody after
+    fairing jettison, Jorgensen slender-body + crossflow normal force) recomputed for each
+    vehicle; see :mod:`slv_mdao.aerodynamics.body_buildup` and ``docs/aerodynamics.md`` for
+    equations, sources and validation.
+
+    Stacking, nose to base: tangent-ogive nose + fairing cylinder (``fairing_diameter``),
+    stage-3 section, stage-2 section, stage-1 section. A diameter change is a cone of
+    ``transition_half_angle`` inside the section of the larger diameter (flare at the top of
+    a larger lower section, boattail at the bottom of a larger upper one). Configurations:
+    0 full stack; 1 after stage-1 separation (base at the bottom of the stage-2 section);
+    2 after stage-2 separation and fairing jettison (payload section at the stage-3 diameter
+    with a hemispherical top, on the stage-3 section).
+
+    Options
+    -------
+    mach : ndarray
+        Mach grid (-), default :data:`~slv_mdao.aerodynamics.grids.DEFAULT_MACH`.
+    alpha_deg : ndarray
+        Angle-of-attack grid (deg), default
+        :data:`~slv_mdao.aerodynamics.grids.DEFAULT_ALPHA_DEG`.
+
+    Outputs
+    -------
+    CD : (3, 2, n_mach, n_alpha)
+        Drag coefficient (wind axes), [configuration, power (0 coast, 1 firing), Mach, alpha],
+        on ``reference_area[configuration]``.
+    CL : (3, n_mach, n_alpha)
+        Lift coefficient (wind axes), negative for negative alpha.
+    reference_area : (3,)
+        Largest cross-section of each configuration (m**2).
+
+    Notes
+    -----
+    Partials: ``declare_partials('*', '*', method='cs')``; the kernels are complex-step safe
+    in all inputs (the grids are real options). One compute takes about 0.6 ms on the
+    default grids.
+    """
+
+    def initialize(self):
+        """Declare the grid options."""
+        self.options.declare(
+            "mach", default=DEFAULT_MACH, types=np.ndarray, desc="Mach grid of the tables (-)"
+        )
+        self.options.declare(
+            "alpha_deg",
+            default=DEFAULT_ALPHA_DEG,
+            types=np.ndarray,
+            desc="angle-of-attack grid of the tables (deg)",
+        )
+
+    def setup(self):
+        """Declare inputs, outputs and complex-step partials."""
+        n_m = len(self.options["mach"])
+        n_a = len(self.options["alpha_deg"])
+        add = self.add_input
+        add("nose_length", 2.0, units="m", desc="length of the fairing's tangent-ogive nose")
+        add("fairing_diameter", 1.4, units="m", desc="fairing (payload shroud) outer diameter")
+        add(
+            "fairing_cylinder_length",
+            1.5,
+            units="m",
+            desc="cylindrical part of the fairing below the nose",
+        )
+        add("stage3_diameter", 1.4, units="m", desc="outer diameter of the stage-3 section")
+        add(
+            "stage3_section_length",
+            2.5,
+            units="m",
+            desc="section below the fairing holding stage 3, incl. the 2/3 interstage",
+        )
+        add("stage2_diameter", 1.39, units="m", desc="outer diameter of the stage-2 section")
+        add(
+            "stage2_section_length",
+            3.5,
+            units="m",
+            desc="stage-2 section, incl. the 1/2 interstage",
+        )
+        add("stage1_diameter", 1.39, units="m", desc="outer diameter of the stage-1 section")
+        add("stage1_section_length", 6.0, units="m", desc="stage-1 section, down to the base")
+        add(
+            "payload_section_length",
+            1.2,
+            units="m",
+            desc="payload + modules above stage 3, exposed after fairing jettison "
+            "(modelled at the stage-3 diameter with a hemispherical top)",
+        )
+        add(
+            "transition_half_angle",
+            15.0,
+            units="deg",
+            desc="half-angle of the conical flares/boattails between sections of different "
+            "diameter",
+        )
+        add(
+            "nose_bluntness_ratio",
+            0.2,
+            units=None,
+            desc="diameter of the nose's spherical cap / fairing diameter (0: sharp ogive)",
+        )
+        add(
+            "nozzle_exit_area_ratio",
+            np.full(_N_CONFIG, 0.5),
+            units=None,
+            desc="nozzle exit area / base area of the firing motor in each configuration "
+            "(stage 1, 2, 3), for the power-on base drag",
+        )
+        add(
+            "surface_roughness",
+            6.34e-6,
+            units="m",
+            desc="equivalent sand-grain roughness of the skin (6.34e-6 m: smooth paint)",
+        )
+        add(
+            "ascent_altitude_per_mach",
+            8000.0,
+            units="m",
+            desc="ascent assumption h = k*M for the skin-friction Reynolds number",
+        )
+        add(
+            "density_scale_height",
+            7200.0,
+            units="m",
+            desc="scale height of the exponential atmosphere used for the Reynolds number",
+        )
+        self.add_output(
+            "CD",
+            np.zeros((_N_CONFIG, 2, n_m, n_a)),
+            units=None,
+            desc="drag coefficient [configuration, power (0 coast, 1 motor firing), Mach, "
+            "alpha] on reference_area[configuration]",
+        )
+        self.add_output(
+            "CL",
+            np.zeros((_N_CONFIG, n_m, n_a)),
+            units=None,
+            desc="lift coefficient [configuration, Mach, alpha] on reference_area[configuration]",
+        )
+        self.add_output(
+            "reference_area",
+            np.ones(_N_CONFIG),
+            units="m**2",
+            desc="largest cross-section area of each configuration",
+        )
+        self.declare_partials("*", "*", method="cs")
+
+    def compute(self, inputs, outputs):
+        """Build the tables for the current geometry."""
+        cd, cl, s_ref = launcher_aero_tables(
+            self.options["mach"],
+            self.options["alpha_deg"],
+            nose_length=inputs["nose_length"][0],
+            fairing_diameter=inputs["fairing_diameter"][0],
+            fairing_cylinder_length=inputs["fairing_cylinder_length"][0],
+            stage3_diameter=inputs["stage3_diameter"][0],
+            stage3_section_length=inputs["stage3_section_length"][0],
+            stage2_diameter=inputs["stage2_diameter"][0],
+            stage2_section_length=inputs["stage2_section_length"][0],
+            stage1_diameter=inputs["stage1_diameter"][0],
+            stage1_section_length=inputs["stage1_section_length"][0],
+            payload_section_length=inputs["payload_section_length"][0],
+            transition_half_angle=inputs["transition_half_angle"][0] * (np.pi / 180.0),
+            nose_bluntness_ratio=inputs["nose_bluntness_ratio"][0],
+            nozzle_exit_area_ratio=inputs["nozzle_exit_area_ratio"],
+            surface_roughness=inputs["surface_roughness"][0],
+            ascent_altitude_per_mach=inputs["ascent_altitude_per_mach"][0],
+            density_scale_height=inputs["density_scale_height"][0],
+        )
+        outputs["CD"] = cd
+        outputs["CL"] = cl
+        outputs["reference_area"] = s_ref

@@ -1,0 +1,138 @@
+"""Tests of AeroTablesComp: interface contract, partials and physical sense of the tables."""
+
+import numpy as np
+import openmdao.api as om
+import pytest
+from openmdao.utils.assert_utils import assert_check_partials
+
+from slv_mdao.aerodynamics.aero_tables_comp import AeroTablesComp
+from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
+
+#: A vehicle with a larger fairing (boattail), a flare to stage 2 and equal stages 1-2.
+STEPPED = {
+    "nose_length": 2.2,
+    "fairing_diameter": 1.5,
+    "fairing_cylinder_length": 1.4,
+    "stage3_diameter": 1.1,
+    "stage3_section_length": 2.4,
+    "stage2_diameter": 1.39,
+    "stage2_section_length": 3.6,
+    "stage1_diameter": 1.39,
+    "stage1_section_length": 6.5,
+    "payload_section_length": 1.0,
+}
+
+
+def _problem(values=None, **options):
+    prob = om.Problem(reports=False)
+    prob.model.add_subsystem("aero", AeroTablesComp(**options), promotes=["*"])
+    prob.setup(force_alloc_complex=True)
+    for name, val in (values or {}).items():
+        prob.set_val(name, val)
+    prob.run_model()
+    return prob
+
+
+@pytest.fixture(scope="module")
+def stepped():
+    return _problem(STEPPED)
+
+
+def test_shapes_and_reference_areas(stepped):
+    n_m, n_a = len(DEFAULT_MACH), len(DEFAULT_ALPHA_DEG)
+    assert stepped.get_val("CD").shape == (3, 2, n_m, n_a)
+    assert stepped.get_val("CL").shape == (3, n_m, n_a)
+    s_ref = stepped.get_val("reference_area", units="m**2")
+    # largest section: fairing (1.5 m) for configurations 0 and 1, stage 3 (1.1 m) for 2
+    # (smooth maximum of the diameters: below the true maximum by < 0.15 mm)
+    assert s_ref == pytest.approx(np.pi / 4 * np.array([1.5, 1.5, 1.1]) ** 2, rel=1e-4)
+    assert np.all(np.isfinite(stepped.get_val("CD")))
+    assert np.all(np.isfinite(stepped.get_val("CL")))
+
+
+def test_custom_grids():
+    mach = np.array([0.5, 1.2, 3.0])
+    alpha = np.array([-5.0, 0.0])
+    prob = _problem(mach=mach, alpha_deg=alpha)
+    assert prob.get_val("CD").shape == (3, 2, 3, 2)
+    assert prob.get_val("CL").shape == (3, 3, 2)
+
+
+@pytest.mark.parametrize("values", [STEPPED, None], ids=["stepped", "defaults"])
+def test_partials_cs_against_central_fd(values):
+    """Declared cs partials agree with central finite differences."""
+    mach = DEFAULT_MACH[::4]
+    prob = _problem(values, mach=mach)
+    data = prob.check_partials(
+        method="fd", form="central", step=1e-5, step_calc="rel_element", out_stream=None
+    )
+    assert_check_partials(data, atol=2e-6, rtol=2e-5)
+
+
+def test_lift_sign_and_symmetry(stepped):
+    """CL = 0 at alpha = 0, negative for negative alpha, growing with |alpha|."""
+    cl = stepped.get_val("CL")
+    a = DEFAULT_ALPHA_DEG
+    i0 = int(np.argmin(np.abs(a)))
+    assert cl[:, :, i0] == pytest.approx(0.0, abs=1e-12)
+    assert np.all(cl[:, :, a < 0] < 0.0)
+    assert np.all(cl[:, :, a > 0] > 0.0)
+    assert np.all(np.diff(cl, axis=2) > 0.0)  # monotone in alpha
+    # odd-ish: CL(+1) vs -CL(-1) within 5 % (axial-force term makes it exactly odd too)
+    ip, im = int(np.argmin(np.abs(a - 1))), int(np.argmin(np.abs(a + 1)))
+    assert cl[:, :, ip] == pytest.approx(-cl[:, :, im], rel=0.05)
+
+
+def test_drag_minimum_at_zero_alpha_and_power_effect(stepped):
+    cd = stepped.get_val("CD")
+    i0 = int(np.argmin(np.abs(DEFAULT_ALPHA_DEG)))
+    assert np.all(cd.argmin(axis=3) == i0)
+    assert np.all(cd[:, 1] < cd[:, 0])  # motor firing fills part of the base
+    assert np.all(cd > 0.0)
+
+
+def test_mach_shape_of_zero_lift_drag(stepped):
+    """Slender configurations: transonic peak in M 1.0-1.3, smooth, decay above M 1.5."""
+    cd0 = stepped.get_val("CD")[:, :, :, int(np.argmin(np.abs(DEFAULT_ALPHA_DEG)))]
+    m = DEFAULT_MACH
+    for c in range(2):
+        for p in range(2):
+            curve = cd0[c, p]
+            assert 1.0 <= m[np.argmax(curve)] <= 1.3
+            assert curve.max() > 1.5 * curve[m <= 0.5].mean()
+            step = np.abs(np.diff(curve)) / np.diff(m)
+            assert step.max() < 8.0 * curve.max()  # steepest rise spread over > 0.1 Mach
+            dec = (m > 1.5) & (m < 5.0)
+            assert np.all(np.diff(curve[dec]) < 0.0)
+
+
+def test_blunt_payload_configuration(stepped):
+    """Configuration 2 (hemispherical payload top): smooth rise to the Newtonian plateau."""
+    cd0 = stepped.get_val("CD")[2, 0, :, int(np.argmin(np.abs(DEFAULT_ALPHA_DEG)))]
+    m = DEFAULT_MACH
+    assert np.all(np.diff(cd0[(m > 0.7) & (m < 2.0)]) > 0.0)
+    hyper = cd0[m >= 4.0]
+    assert np.ptp(hyper) < 0.05 * hyper.mean()  # Mach-independence at hypersonic speeds
+    # hemisphere Cp_max/2 = 0.92 plus friction and a little base drag
+    assert 0.92 < hyper.mean() < 1.2
+
+
+def test_configurations_see_only_their_own_sections():
+    """Lengthening stage 1 changes configuration 0 only; the payload only configuration 2."""
+    base = _problem(STEPPED).get_val("CD")
+    longer = _problem({**STEPPED, "stage1_section_length": 9.0}).get_val("CD")
+    assert np.all(longer[0] > base[0])  # more wetted area; base drag unchanged
+    assert longer[1:] == pytest.approx(base[1:], rel=1e-12)
+    bigger = _problem({**STEPPED, "payload_section_length": 2.0}).get_val("CD")
+    assert bigger[:2] == pytest.approx(base[:2], rel=1e-12)
+    assert np.all(bigger[2] > base[2])
+
+
+def test_flare_adds_supersonic_drag():
+    """A stage-3 section narrower than the fairing (boattail + flare) costs wave drag."""
+    uniform = {**STEPPED, "fairing_diameter": 1.39, "stage3_diameter": 1.39}
+    cd_u = _problem(uniform).get_val("CD")
+    cd_s = _problem({**uniform, "stage3_diameter": 1.0}).get_val("CD")
+    sup = DEFAULT_MACH > 1.2
+    i0 = int(np.argmin(np.abs(DEFAULT_ALPHA_DEG)))
+    assert np.all(cd_s[0, 0, sup, i0] > cd_u[0, 0, sup, i0] + 0.02)
