@@ -89,7 +89,7 @@ def motor_structure(
     r_t = np.sqrt(throat_area / np.pi)
     r_e = np.sqrt(exit_area / np.pi)
     t_th = nozzle_min_thickness + nozzle_margin * nozzle_erosion_rate * burn_time
-    theta = np.deg2rad(nozzle_half_angle)
+    theta = nozzle_half_angle * (np.pi / 180.0)
     slant = (r_e - r_t) / np.sin(theta)
     # linear thickness t(s) = t_th + b s along the divergent slant s, radius r(s) = r_t + s sin
     b = (nozzle_min_thickness - t_th) / slant

@@ -13,14 +13,17 @@ from slv_mdao.trajectory.kernel import (
     OUTPUT_NAMES,
     PENALTY,
     R_EARTH,
+    ST_DIVERGED,
     ST_GROUND,
     ST_LIFTOFF,
     ST_MASS,
     ST_NAN,
+    ST_STALL,
     ST_TIMING,
     simulate,
 )
 
+LOST = ST_GROUND | ST_STALL | ST_DIVERGED
 FAIRINGS = ("stage1_separation", "stage2_separation", "stage3_ignition")
 
 
@@ -209,11 +212,13 @@ def test_cannot_lift_off():
     assert out["final_altitude"] == 0.0 and out["final_velocity"] == 0.0
 
 
-def test_suborbital_vehicle_that_falls_back():
-    # after stage-2 burnout the vehicle is suborbital; a 2000 s coast brings it down
-    out, ts = simulate(table6_inputs(coast2_time=2000.0), record=True)
+@pytest.mark.parametrize("coast2", [800.0, 2000.0])
+def test_suborbital_vehicle_that_falls_back(coast2):
+    # after stage-2 burnout the vehicle is suborbital; a long coast 2 brings it back into
+    # the atmosphere (re-entry with 20-50 s steps) and down: the flight is declared lost
+    out, ts = simulate(table6_inputs(coast2_time=coast2), record=True)
     _assert_finite(out)
-    assert int(out["status"]) & ST_GROUND
+    assert int(out["status"]) & LOST
     assert not int(out["status"]) & ST_LIFTOFF
     assert out["final_altitude"] == 0.0 and out["final_velocity"] == 0.0
     assert ts["h"].max() > 1.0e5
@@ -252,5 +257,5 @@ def test_random_designs_never_raise():
         _assert_finite(out)
         assert out["status"] >= 0.0
         status = int(out["status"])
-        if status & ST_GROUND and not status & ST_NAN:
+        if status & LOST and not status & ST_NAN:
             assert out["final_altitude"] == 0.0 and out["final_velocity"] == 0.0

@@ -1,0 +1,20 @@
+"""Vehicle mass budget: the paper's 23,530 kg bookkeeping and partials."""
+
+import openmdao.api as om
+from openmdao.utils.assert_utils import assert_check_partials, assert_near_equal
+
+from slv_mdao.mass.vehicle_mass_comp import VehicleMassComp
+
+
+def test_paper_bookkeeping():
+    """16,779 + 5,607 + 893.6 + 200 + 50 = 23,529.6 kg (reading notes)."""
+    p = om.Problem(reports=False)
+    p.model.add_subsystem("m", VehicleMassComp())
+    p.setup(force_alloc_complex=True)
+    p.set_val("m.stage3_grain_mass", 762.1)
+    p.set_val("m.stage3_structural_mass", 131.5)
+    p.run_model()
+    assert_near_equal(p.get_val("m.gross_mass"), 23529.6, 1e-9)
+    assert_near_equal(p.get_val("m.stage3_mass_fraction"), 762.1 / 893.6, 1e-12)
+    data = p.check_partials(method="cs", out_stream=None)
+    assert_check_partials(data, atol=1e-10, rtol=1e-10)

@@ -1,0 +1,74 @@
+"""Third-stage motor sizing: physics identities, Table 7 and partials."""
+
+import numpy as np
+import openmdao.api as om
+import pytest
+from openmdao.utils.assert_utils import assert_check_partials, assert_near_equal
+
+from slv_mdao.propulsion.solid_motor_comp import INPUTS, SolidMotorComp, solid_motor
+
+DEFAULTS = {k: v[0] for k, v in INPUTS.items()}
+
+
+def run(**over):
+    return solid_motor(**{**DEFAULTS, **over})
+
+
+def test_isp_equals_exit_velocity_plus_pressure_thrust():
+    """Isp_vac,ideal = v_e + p_e A_e / mdot with v_e from the isentropic expansion."""
+    r = run(isp_efficiency=1.0)
+    k, R, T = 1.2, 296.0, 3300.0
+    pr = DEFAULTS["exit_pressure"] / DEFAULTS["chamber_pressure"]
+    v_e = np.sqrt(2 * k / (k - 1) * R * T * (1 - pr ** ((k - 1) / k)))
+    isp = v_e + DEFAULTS["exit_pressure"] * r["exit_area"] / r["mass_flow"]
+    assert_near_equal(r["isp_vac"], isp, 1e-10)
+
+
+def test_expansion_ratio_matches_area_mach_relation():
+    """Exit Mach from the pressure ratio, then A/A* from the area-Mach relation."""
+    r = run()
+    k = 1.2
+    pr = DEFAULTS["exit_pressure"] / DEFAULTS["chamber_pressure"]
+    mach = np.sqrt(2 / (k - 1) * (pr ** (-(k - 1) / k) - 1))
+    area = 1 / mach * ((2 / (k + 1)) * (1 + (k - 1) / 2 * mach**2)) ** ((k + 1) / (2 * (k - 1)))
+    assert_near_equal(r["expansion_ratio"], area, 1e-10)
+
+
+def test_throat_flow_is_choked_flow():
+    """mdot = p_c A_t Gamma0 / sqrt(R T) (choked-flow law, Sutton Eq. 3-24)."""
+    r = run()
+    k = 1.2
+    gamma0 = np.sqrt(k) * (2 / (k + 1)) ** ((k + 1) / (2 * (k - 1)))
+    mdot = DEFAULTS["chamber_pressure"] * r["throat_area"] * gamma0 / np.sqrt(296.0 * 3300.0)
+    assert_near_equal(r["mass_flow"], mdot, 1e-12)
+
+
+def test_grain_mass_is_loaded_cylinder_volume():
+    """m_gn = rho eta_v (pi/4) D**2 L_gn, and burn time = web burnt at rate u for a constant S_b."""
+    r = run()
+    D = DEFAULTS["motor_diameter"]
+    lgn = DEFAULTS["motor_length"] + 0.314 * D
+    m = DEFAULTS["grain_density"] * DEFAULTS["volumetric_loading"] * np.pi / 4 * D**2 * lgn
+    assert_near_equal(r["grain_mass"], m, 1e-12)
+    assert_near_equal(r["burn_time"] * r["mass_flow"], r["grain_mass"], 1e-12)
+
+
+@pytest.mark.parametrize(
+    "name, paper, tol",
+    [("grain_mass", 762.1, 0.02), ("thrust_vac", 33820.0, 0.02), ("isp_vac", 2702.8, 0.02),
+     ("burn_time", 60.9, 0.02), ("expansion_ratio", 48.01, 0.05)],
+)
+def test_table7_point(name, paper, tol):
+    """Paper Table 7 at the Table 6 design (reading notes explain the expansion-ratio gap)."""
+    assert abs(run()[name] / paper - 1) < tol
+
+
+def test_check_partials_cs():
+    p = om.Problem(reports=False)
+    p.model.add_subsystem("m", SolidMotorComp())
+    p.setup(force_alloc_complex=True)
+    p.run_model()
+    # the component's partials are complex-step: check them against central differences
+    data = p.check_partials(method="fd", form="central", step=1e-7, step_calc="rel_avg",
+                            out_stream=None, compact_print=True)
+    assert_check_partials(data, atol=1e-6, rtol=2e-5)

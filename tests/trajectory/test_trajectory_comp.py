@@ -1,0 +1,118 @@
+"""TrajectoryComp: wiring of the kernel into OpenMDAO, partials, time series."""
+
+import csv
+
+import numpy as np
+import openmdao.api as om
+import pytest
+from conftest import standin_tables, table6_inputs
+from openmdao.utils.assert_utils import assert_check_partials
+
+from slv_mdao.trajectory.kernel import G0, OUTPUT_NAMES, simulate
+from slv_mdao.trajectory.trajectory_comp import TrajectoryComp, write_timeseries_csv
+
+SMALL_MACH = np.array([0.0, 0.8, 1.1, 1.6, 3.0, 8.0])
+SMALL_ALPHA = np.array([-8.0, -2.0, 0.0, 1.0])
+SMALL_STEPS = (3, 30, 20, 2, 20, 10, 10)
+
+
+def _problem(**options):
+    prob = om.Problem(reports=False)
+    prob.model.add_subsystem("traj", TrajectoryComp(**options), promotes=["*"])
+    prob.setup(force_alloc_complex=False)
+    return prob
+
+
+def _set_inputs(prob, inputs):
+    for name, val in inputs.items():
+        prob.set_val(name, val)
+
+
+def test_table6_point_runs_and_matches_kernel():
+    prob = _problem()
+    inputs = table6_inputs()
+    _set_inputs(prob, inputs)
+    prob.run_model()
+    ref, _ = simulate(inputs)
+    for name in OUTPUT_NAMES:
+        assert prob.get_val(name)[0] == pytest.approx(ref[name], rel=1e-12, abs=1e-12), name
+    m0 = 16779.0 + 5607.0 + 893.6 + 200.0 + 50.0
+    assert prob.get_val("liftoff_thrust_to_weight")[0] == pytest.approx(
+        469054.0 / (m0 * G0), rel=1e-12
+    )
+    assert prob.get_val("status")[0] == 0.0
+    assert prob.get_val("final_altitude")[0] > 1.0e5
+
+
+def test_units_are_converted():
+    prob = _problem()
+    _set_inputs(prob, table6_inputs())
+    prob.set_val("alpha_max", np.radians(5.731), units="rad")
+    prob.set_val("stage1_thrust", 469.054, units="kN")
+    prob.run_model()
+    ref, _ = simulate(table6_inputs())
+    assert prob.get_val("final_velocity")[0] == pytest.approx(ref["final_velocity"], rel=1e-9)
+    assert prob.get_val("final_altitude", units="km")[0] == pytest.approx(
+        ref["final_altitude"] / 1e3, rel=1e-9
+    )
+
+
+@pytest.mark.filterwarnings("ignore:.*has zero derivatives")
+def test_partials_against_central_difference():
+    """Declared partials (forward fd, step 1e-6) against a central difference (step 1e-4).
+
+    Coarse grids and steps keep the ~2 x 160 kernel calls cheap. Tolerance: the entries that
+    matter agree to ~1.3e-3 relative; roundoff of the forward difference on outputs that do
+    not depend on an input (e.g. final mass vs. t_v) is < 1e-4 absolute.
+    """
+    cd, cl, sref = standin_tables(SMALL_MACH, SMALL_ALPHA)
+    prob = _problem(mach=SMALL_MACH, alpha_deg=SMALL_ALPHA, steps=SMALL_STEPS)
+    _set_inputs(prob, table6_inputs(CD=cd, CL=cl, reference_area=sref))
+    prob.run_model()
+    assert prob.get_val("status")[0] == 0.0
+    # declared: forward difference, step 1e-6; check: central difference, step 1e-4
+    data = prob.check_partials(
+        method="fd", form="central", step=1e-4, out_stream=None, compact_print=True
+    )
+    assert_check_partials(data, atol=2e-2, rtol=2e-3)
+
+
+def test_timeseries_and_csv(tmp_path):
+    prob = _problem(kick_steering="zero_alpha")
+    inputs = table6_inputs()
+    _set_inputs(prob, inputs)
+    prob.run_model()
+    comp = prob.model.traj
+    ts = comp.timeseries(inputs)
+    for key in ("t", "phase", "h", "V", "gamma", "range_angle", "mass", "alpha", "mach",
+                "density", "q", "n_x", "n_y", "thrust", "drag"):
+        assert key in ts
+    assert ts["h"][-1] == pytest.approx(prob.get_val("final_altitude")[0], rel=1e-12)
+    assert np.max(ts["q"]) == pytest.approx(prob.get_val("max_dynamic_pressure")[0], rel=1e-12)
+    # the component's own inputs vector works as well
+    ts2 = comp.timeseries(comp._inputs)
+    np.testing.assert_array_equal(ts2["V"], ts["V"])
+    path = tmp_path / "traj.csv"
+    write_timeseries_csv(str(path), ts)
+    with open(path) as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == list(ts)
+    assert len(rows) == ts["t"].size + 1
+    assert float(rows[-1][rows[0].index("V")]) == pytest.approx(ts["V"][-1], rel=1e-12)
+
+
+def test_failed_design_does_not_raise():
+    prob = _problem()
+    _set_inputs(prob, table6_inputs(stage1_thrust=5.0e4, coast2_time=-3.0))
+    prob.run_model()
+    for name in OUTPUT_NAMES:
+        assert np.isfinite(prob.get_val(name)[0])
+    assert prob.get_val("status")[0] > 0.0
+    assert prob.get_val("final_altitude")[0] < 6.0e5
+
+
+def test_options_are_validated():
+    with pytest.raises(ValueError):
+        _problem(gravity="flat")
+    with pytest.raises(ValueError):
+        _problem(steps=(1, 2, 3))
