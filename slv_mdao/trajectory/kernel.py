@@ -43,15 +43,16 @@ figure of constraint C1), or constant ``g0 = 9.80665 m/s^2``, or none. Load fact
 (Eqs. 18-19) are referred to ``g0 = 9.80665 m/s^2``.
 
 The kernel never raises. ``status`` is a bit field:
-1 lift-off thrust-to-weight <= 1; 2 altitude below ground after lift-off (the state is
-then frozen at the impact point with ``h = 0``, ``V = 0``, ``gamma = -90 deg``, and only the
-mass bookkeeping goes on, so the outputs violate the altitude and velocity constraints);
-4 speed below 1 m/s after the vertical rise (denominators use ``max(V, 1 m/s)``);
-8 timing inputs clipped (``t_v < 0``, ``t_m < t_v``, ``t_m > t_b1``, negative coast,
-burn time <= 0, ``a_m <= 0``);
-16 inconsistent masses (propellant > motor mass, non-positive vehicle mass); 32 a
-non-finite state (outputs replaced by finite penalty values: final altitude -1e6 m,
-final velocity 0, ...).
+1 lift-off thrust-to-weight <= 1; 2 altitude below ground after lift-off; 4 speed below
+1 m/s after the vertical rise; 64 diverged integration (``|gamma| > 180 deg``,
+``h > 5e7 m`` or ``V > 2e4 m/s``, e.g. a re-entry through dense air with coast-length
+steps); 32 a non-finite state. On 2, 4, 64 or 32 the flight is declared lost and the state
+frozen at rest on the ground (``h = 0``, ``V = 0``, ``gamma = -90 deg``; only the mass
+events go on), so the outputs violate the altitude and velocity constraints; on 32 all
+outputs are replaced by finite penalty values (final altitude -1e6 m, final velocity 0,
+...). Denominators use ``max(V, 1 m/s)``. 8 timing inputs clipped (``t_v < 0``,
+``t_m < t_v``, ``t_m > t_b1``, negative coast, burn time <= 0, ``a_m <= 0``); 16
+inconsistent masses (propellant > motor mass, non-positive vehicle mass).
 """
 
 from __future__ import annotations
@@ -121,6 +122,11 @@ ST_STALL = 4
 ST_TIMING = 8
 ST_MASS = 16
 ST_NAN = 32
+ST_DIVERGED = 64
+
+#: Bounds beyond which the integration is declared diverged (m, m/s).
+H_DIVERGED = 5.0e7
+V_DIVERGED = 2.0e4
 
 #: Finite penalty outputs returned when the state becomes non-finite.
 PENALTY = np.array([-1.0e6, 0.0, -90.0, 0.0, 1.0e7, 1.0e3, 1.0e3, 10.0, 90.0, 0.0, 0.0, 0.0, 0.0])
@@ -454,15 +460,23 @@ def simulate_kernel(
             if 0.8 <= mach <= 1.3 and abs(alpha) > trans_alpha:
                 trans_alpha = abs(alpha)
             if t > 0.0 and not crashed:
-                if x[2] < 0.0:
-                    # ground impact: the state is frozen there, at rest
+                # a lost flight is frozen at rest on the ground (h = 0, V = 0, gamma = -90 deg)
+                lost = True
+                if not (np.isfinite(x[0]) and np.isfinite(x[1]) and np.isfinite(x[2])):
+                    status |= ST_NAN
+                elif x[2] < 0.0:
                     status |= ST_GROUND
+                elif ph >= 1 and x[0] < 1.0:
+                    status |= ST_STALL
+                elif abs(x[1]) > np.pi or x[2] > H_DIVERGED or x[0] > V_DIVERGED:
+                    status |= ST_DIVERGED
+                else:
+                    lost = False
+                if lost:
                     crashed = True
                     x[0] = 0.0
                     x[1] = -0.5 * np.pi
                     x[2] = 0.0
-                elif ph >= 1 and x[0] < 1.0:
-                    status |= ST_STALL
             if record:
                 ts[row, 0] = t
                 ts[row, 1] = ph
@@ -581,7 +595,7 @@ def simulate_kernel(
     out[9] = liftoff_tw
     out[10] = stage3_tw
     out[11] = x[4]
-    finite = True
+    finite = (status & ST_NAN) == 0
     for j in range(12):
         if not np.isfinite(out[j]):
             finite = False

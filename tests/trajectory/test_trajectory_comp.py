@@ -57,7 +57,7 @@ def test_units_are_converted():
     )
 
 
-@pytest.mark.filterwarnings("ignore:.*has zero derivatives")
+@pytest.mark.filterwarnings("ignore::openmdao.utils.om_warnings.DerivativesWarning")
 def test_partials_against_central_difference():
     """Declared partials (forward fd, step 1e-6) against a central difference (step 1e-4).
 
@@ -84,8 +84,23 @@ def test_timeseries_and_csv(tmp_path):
     prob.run_model()
     comp = prob.model.traj
     ts = comp.timeseries(inputs)
-    for key in ("t", "phase", "h", "V", "gamma", "range_angle", "mass", "alpha", "mach",
-                "density", "q", "n_x", "n_y", "thrust", "drag"):
+    for key in (
+        "t",
+        "phase",
+        "h",
+        "V",
+        "gamma",
+        "range_angle",
+        "mass",
+        "alpha",
+        "mach",
+        "density",
+        "q",
+        "n_x",
+        "n_y",
+        "thrust",
+        "drag",
+    ):
         assert key in ts
     assert ts["h"][-1] == pytest.approx(prob.get_val("final_altitude")[0], rel=1e-12)
     assert np.max(ts["q"]) == pytest.approx(prob.get_val("max_dynamic_pressure")[0], rel=1e-12)
