@@ -230,6 +230,17 @@ class _Reader:
             raise InputError(self.source, self.name(key), val, f"must be >= {lo}")
         return int(val)
 
+    def check_known(self, known: set[str]) -> None:
+        """Report an unknown key before any missing one (a typo names itself)."""
+        import difflib
+
+        for key in self.table:
+            if key not in known:
+                close = difflib.get_close_matches(key, sorted(known), n=1)
+                hint = f"; did you mean '{close[0]}'?" if close else ""
+                raise InputError(self.source, self.name(key), self.table[key],
+                                 f"unknown key{hint}")
+
     def finish(self) -> None:
         unknown = sorted(set(self.table) - self.used)
         if unknown:
@@ -269,9 +280,12 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
         Folder against which a relative catalog path is resolved.
     """
     top = _Reader(source, data, "")
+    top.check_known({"title", "mission", "catalog", "design", "variables", "constraints",
+                     "objective", "model", "parameters", "optimizer", "paper_reference"})
     title = top.get("title", "untitled case", (str,), "a string")
 
     mission_r = _Reader(source, top.get("mission"), "mission")
+    mission_r.check_known(set(MISSION_FIELDS))
     mission = {k: mission_r.number(k, lo=0.0) for k in MISSION_FIELDS}
     mission_r.finish()
 
@@ -317,6 +331,7 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
     design_r.finish()
 
     var_r = _Reader(source, top.get("variables"), "variables")
+    var_r.check_known(set(CONTINUOUS_VARIABLES))
     variables = {}
     for name, (units, desc) in CONTINUOUS_VARIABLES.items():
         vr = _Reader(source, var_r.get(name), f"variables.{name}")
@@ -343,6 +358,7 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
                          f"must exceed variables.vertical_time.upper = {tv.upper}")
 
     con_r = _Reader(source, top.get("constraints"), "constraints")
+    con_r.check_known(set(CONSTRAINT_LIMITS))
     constraints = {k: con_r.number(k, positive=False, lo=lo, hi=hi)
                    for k, (_, _, lo, hi) in CONSTRAINT_LIMITS.items()}
     con_r.finish()

@@ -17,3 +17,9 @@ def paper_case():
     from slv_mdao.case import load_case
 
     return load_case(PAPER_CASE)
+
+
+@pytest.fixture(scope="session")
+def paper_case_path():
+    """Path of the paper's case file."""
+    return PAPER_CASE

@@ -1,0 +1,113 @@
+"""Case-file validation: every malformed field gives one message naming field and value."""
+
+import re
+import subprocess
+import sys
+
+import pytest
+
+from slv_mdao.case import load_case
+from slv_mdao.errors import InputError
+
+from pathlib import Path
+
+PAPER_CASE = Path(__file__).resolve().parents[1] / "cases" / "paper_100kg_600km.toml"
+TEXT = PAPER_CASE.read_text()
+
+
+def write(tmp_path, text):
+    f = tmp_path / "case.toml"
+    f.write_text(text)
+    return f
+
+
+def test_paper_case_loads(paper_case):
+    assert paper_case.initial_motors == {"stage1_motor": 12, "stage2_motor": 22}
+    assert len(paper_case.variables) == 13
+    assert paper_case.variables["coast2_time"].lower == 360.0
+    assert paper_case.constraints["min_final_velocity"] == 7560.0
+
+
+BAD = [
+    ("orbit_altitude = 600.0e3", "orbit_altitude = 600.0e3\nsurprise = 1", "mission.surprise",
+     "unknown key"),
+    ("payload_mass = 100.0", 'payload_mass = "heavy"', "mission.payload_mass", "number"),
+    ("payload_mass = 100.0", "payload_mass = nan", "mission.payload_mass", "finite"),
+    ("payload_mass = 100.0", "payload_mass = -100.0", "mission.payload_mass", "positive"),
+    ("stage1_candidates = [11, 12, 13, 14]", "stage1_candidates = [11, 12, 13, 99]",
+     r"catalog.stage1_candidates\[3\]", "unknown motor id"),
+    ("stage1_candidates = [11, 12, 13, 14]", "stage1_candidates = [11, 12, 21]",
+     r"catalog.stage1_candidates\[2\]", "stage-2 motor"),
+    ("stage1_motor = 12", "stage1_motor = 14.5", "design.stage1_motor", "integer"),
+    ("lower = 0.80\nupper = 1.20\ninitial = 0.90", "lower = 1.30\nupper = 1.20\ninitial = 0.90",
+     "variables.motor_length.lower", "above upper"),
+    ("lower = 0.80\nupper = 1.20\ninitial = 0.90", "lower = 0.80\nupper = 1.20\ninitial = 1.90",
+     "variables.motor_length.initial", "outside the bounds"),
+    ("lower = 70.0e5", "lower = 70.0", "variables.chamber_pressure.lower", "not physical"),
+    ('units = "m/s"', 'units = "mm/s"', "variables.burn_rate.units", "must be"),
+    ("max_burn_time = 65.0", "max_burn_time = inf", "constraints.max_burn_time", "finite"),
+    ('atmosphere = "us1976"', 'atmosphere = "mars"', "model.atmosphere", "must be one of"),
+    ('case_material = "D6AC"', 'case_material = "unobtainium"', "model.case_material",
+     "unknown"),
+    ("aerodynamics = true", 'aerodynamics = "yes"', "model.aerodynamics", "true or false"),
+    ("pop_size = 100", "pop_size = 1", "optimizer.pop_size", ">= 2"),
+    ('name = "gross_mass"', 'name = "beauty"', "objective.name", "expected one of"),
+    ("gas_constant = 296.0", "gas_constant = -296.0", "parameters.gas_constant", "not physical"),
+    ("[mission]", "[mision]", "mision", "unknown key"),
+]
+
+
+@pytest.mark.parametrize("old, new, field, reason", BAD)
+def test_bad_field(tmp_path, old, new, field, reason):
+    assert old in TEXT
+    with pytest.raises(InputError) as err:
+        load_case(write(tmp_path, TEXT.replace(old, new, 1)))
+    msg = str(err.value)
+    assert re.search(rf"field '{field}'", msg), msg
+    assert reason in msg, msg
+
+
+def test_missing_section(tmp_path):
+    start = TEXT.index("[constraints]")
+    end = TEXT.index("[objective]")
+    with pytest.raises(InputError, match="field 'constraints' = None: missing"):
+        load_case(write(tmp_path, TEXT[:start] + TEXT[end:]))
+
+
+def test_not_toml(tmp_path):
+    with pytest.raises(InputError, match="not valid TOML"):
+        load_case(write(tmp_path, TEXT + "\n[[[broken"))
+
+
+def test_relative_user_catalog(tmp_path):
+    from slv_mdao.data.catalog import load_catalog
+
+    (tmp_path / "cat.csv").write_text(
+        "\n".join(ln for ln in (PAPER_CASE.parents[1] / "slv_mdao/data/motors.csv")
+                  .read_text().splitlines()))
+    case = load_case(write(tmp_path, TEXT.replace('file = "builtin"', 'file = "cat.csv"')))
+    assert case.catalog.source == str(tmp_path / "cat.csv")
+    assert case.catalog.ids() == load_catalog().ids()
+
+
+def test_unknown_parameter_named_at_build(tmp_path):
+    from slv_mdao.problem import build_problem
+
+    case = load_case(write(tmp_path, TEXT.replace("gas_constant = 296.0",
+                                                  "gas_constant = 296.0\nflux_capacitor = 1.0")))
+    with pytest.raises(InputError, match="parameters.flux_capacitor"):
+        build_problem(case)
+    case = load_case(write(tmp_path, TEXT.replace("gas_constant = 296.0",
+                                                  "gas_constant = 296.0\ngrain_mass = 1.0")))
+    with pytest.raises(InputError, match="computed by the model"):
+        build_problem(case)
+
+
+def test_cli_bad_case_exit_2_no_traceback(tmp_path):
+    f = write(tmp_path, TEXT.replace("stage1_motor = 12", "stage1_motor = 99"))
+    r = subprocess.run([sys.executable, "-m", "slv_mdao.cli", "evaluate", str(f)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert "design.stage1_motor" in r.stderr and "99" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
