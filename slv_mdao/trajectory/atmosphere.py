@@ -32,9 +32,9 @@ Models
 
 ``exponential``
     Paper Eq. 21, ``rho = rho0 exp(-z / beta)`` with ``rho0 = 1.225 kg/m**3`` and scale
-    height ``beta = 7200 m`` (a least-squares fit of ``ln rho`` of US 1976 over 0 to
-    60 km gives 7.0 to 7.3 km depending on the weighting; 7.2 km is the usual textbook
-    figure). Isothermal: ``p = p0 exp(-z / beta)`` with ``p0 = 101325 Pa``, so
+    height ``beta = 7200 m`` (the paper gives no value; a least-squares fit of
+    ``ln(rho / 1.225)`` of US 1976 over 0 to 86 km gives 7.20 km, over 0 to 60 km
+    7.14 km). Isothermal: ``p = p0 exp(-z / beta)`` with ``p0 = 101325 Pa``, so
     ``T = p0 / (rho0 R) = 288.15 K`` and ``a = 340.29 m/s`` everywhere.
 
 ``vacuum``
