@@ -67,6 +67,15 @@ def table6_inputs(**overrides):
     return inputs
 
 
-@pytest.fixture
-def table6():
-    return table6_inputs()
+# With ``--import-mode=importlib`` test modules cannot import this file: the helpers are
+# handed to the tests as fixtures.
+@pytest.fixture(name="table6_inputs")
+def table6_inputs_fixture():
+    """Factory ``table6_inputs(**overrides)`` of the Table 6 inputs."""
+    return table6_inputs
+
+
+@pytest.fixture(name="standin_tables")
+def standin_tables_fixture():
+    """Function ``standin_tables(mach, alpha_deg)`` of the stand-in aerodynamic tables."""
+    return standin_tables

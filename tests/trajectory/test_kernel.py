@@ -3,7 +3,6 @@ flight with constant mass flow) and robustness on designs that cannot fly."""
 
 import numpy as np
 import pytest
-from conftest import table6_inputs
 
 from slv_mdao.trajectory.atmosphere import us1976
 from slv_mdao.trajectory.kernel import (
@@ -51,7 +50,7 @@ def _ideal_burnouts(inp, fairing):
 
 
 @pytest.mark.parametrize("fairing", FAIRINGS)
-def test_vacuum_no_gravity_burnout_speed_is_tsiolkovsky(fairing):
+def test_vacuum_no_gravity_burnout_speed_is_tsiolkovsky(fairing, table6_inputs):
     # thrust deliberately not equal to Isp * mdot: the effective exhaust speed is T / mdot
     inp = table6_inputs(alpha_max=0.0, stage2_thrust=2.0e5, stage1_exit_area=0.3)
     out, _ = simulate(
@@ -75,7 +74,7 @@ def test_vacuum_no_gravity_burnout_speed_is_tsiolkovsky(fairing):
     assert out["status"] == 0.0
 
 
-def test_coast_phases_conserve_energy_and_angular_momentum():
+def test_coast_phases_conserve_energy_and_angular_momentum(table6_inputs):
     _, ts = simulate(table6_inputs(), atmosphere="vacuum", gravity="inverse_square", record=True)
     for phase in (3, 5):
         sel = ts["phase"] == phase
@@ -89,7 +88,7 @@ def test_coast_phases_conserve_energy_and_angular_momentum():
         assert np.all(ts["thrust"][sel] == 0.0)
 
 
-def test_vertical_flight_matches_closed_form():
+def test_vertical_flight_matches_closed_form(table6_inputs):
     inp = table6_inputs(vertical_time=74.0, pitchover_end_time=74.0, alpha_max=0.0)
     _, ts = simulate(
         inp, atmosphere="vacuum", gravity="constant", steps=(200, 1, 1, 1, 10, 10, 10), record=True
@@ -108,7 +107,7 @@ def test_vertical_flight_matches_closed_form():
     np.testing.assert_allclose(ts["gamma"][sel], 90.0, rtol=0, atol=1e-12)
 
 
-def test_load_factors_and_thrust_to_weight_without_aero():
+def test_load_factors_and_thrust_to_weight_without_aero(table6_inputs):
     inp = table6_inputs()
     out, _ = simulate(inp, atmosphere="vacuum", aerodynamics=False, kick_steering="zero_alpha")
     pairs = _ideal_burnouts(inp, "stage2_separation")
@@ -124,7 +123,7 @@ def test_load_factors_and_thrust_to_weight_without_aero():
     assert out["max_normal_load_factor"] == pytest.approx(ny_ref, rel=2e-3)
 
 
-def test_exit_area_thrust_and_liftoff_thrust_to_weight():
+def test_exit_area_thrust_and_liftoff_thrust_to_weight(table6_inputs):
     inp = table6_inputs(stage1_exit_area=0.5)
     out, ts = simulate(inp, record=True)
     p0 = us1976(0.0)[1]
@@ -136,7 +135,7 @@ def test_exit_area_thrust_and_liftoff_thrust_to_weight():
     assert m0 == pytest.approx(16779.0 + 5607.0 + 893.6 + 200.0 + 50.0, rel=1e-12)
 
 
-def test_level_kick_holds_flight_path_angle():
+def test_level_kick_holds_flight_path_angle(table6_inputs):
     _, ts = simulate(table6_inputs(), kick_steering="level", record=True)
     kick = ts["phase"] == 6
     assert np.ptp(ts["gamma"][kick]) < 1e-6
@@ -147,7 +146,7 @@ def test_level_kick_holds_flight_path_angle():
     assert np.ptp(ts0["gamma"][kick0]) > 0.1
 
 
-def test_configuration_and_power_state_select_tables():
+def test_configuration_and_power_state_select_tables(table6_inputs):
     inp = table6_inputs()
     sref = inp["reference_area"].copy()
     # configuration 1 (after stage-1 separation, before fairing jettison) has no area
@@ -175,7 +174,7 @@ def test_configuration_and_power_state_select_tables():
     assert np.all(ts["drag"][ph == 4] > 0.0)
 
 
-def test_timeseries_layout_and_final_values():
+def test_timeseries_layout_and_final_values(table6_inputs):
     out, ts = simulate(table6_inputs(), record=True)
     assert ts["t"].size == sum(DEFAULT_STEPS) + 7
     assert np.all(np.diff(ts["t"]) >= 0.0)
@@ -185,7 +184,7 @@ def test_timeseries_layout_and_final_values():
     assert out["final_range"] == pytest.approx(R_EARTH * np.radians(ts["range_angle"][-1]))
 
 
-def test_outputs_smooth_in_phase_durations():
+def test_outputs_smooth_in_phase_durations(table6_inputs):
     # fixed step counts: a central difference converges (no jumps from step changes)
     inp = table6_inputs()
     derivs = []
@@ -202,7 +201,7 @@ def _assert_finite(out):
         assert np.isfinite(out[name]), name
 
 
-def test_cannot_lift_off():
+def test_cannot_lift_off(table6_inputs):
     out, _ = simulate(table6_inputs(stage1_thrust=1.0e5))
     _assert_finite(out)
     status = int(out["status"])
@@ -213,7 +212,7 @@ def test_cannot_lift_off():
 
 
 @pytest.mark.parametrize("coast2", [800.0, 2000.0])
-def test_suborbital_vehicle_that_falls_back(coast2):
+def test_suborbital_vehicle_that_falls_back(coast2, table6_inputs):
     # after stage-2 burnout the vehicle is suborbital; a long coast 2 brings it back into
     # the atmosphere (re-entry with 20-50 s steps) and down: the flight is declared lost
     out, ts = simulate(table6_inputs(coast2_time=coast2), record=True)
@@ -224,14 +223,14 @@ def test_suborbital_vehicle_that_falls_back(coast2):
     assert ts["h"].max() > 1.0e5
 
 
-def test_nan_input_gives_penalty_outputs():
+def test_nan_input_gives_penalty_outputs(table6_inputs):
     out, _ = simulate(table6_inputs(stage2_thrust=np.nan))
     _assert_finite(out)
     assert int(out["status"]) & ST_NAN
     assert out["final_altitude"] == PENALTY[0]
 
 
-def test_bad_timing_and_masses_are_flagged():
+def test_bad_timing_and_masses_are_flagged(table6_inputs):
     out, _ = simulate(table6_inputs(vertical_time=-1.0, pitchover_end_time=90.0))
     _assert_finite(out)
     assert int(out["status"]) & ST_TIMING
@@ -240,7 +239,7 @@ def test_bad_timing_and_masses_are_flagged():
     assert int(out["status"]) & ST_MASS
 
 
-def test_random_designs_never_raise():
+def test_random_designs_never_raise(table6_inputs):
     rng = np.random.default_rng(4)
     for _ in range(40):
         over = {

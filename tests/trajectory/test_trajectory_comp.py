@@ -5,7 +5,6 @@ import csv
 import numpy as np
 import openmdao.api as om
 import pytest
-from conftest import standin_tables, table6_inputs
 from openmdao.utils.assert_utils import assert_check_partials
 
 from slv_mdao.trajectory.kernel import G0, OUTPUT_NAMES, simulate
@@ -28,7 +27,7 @@ def _set_inputs(prob, inputs):
         prob.set_val(name, val)
 
 
-def test_table6_point_runs_and_matches_kernel():
+def test_table6_point_runs_and_matches_kernel(table6_inputs):
     prob = _problem()
     inputs = table6_inputs()
     _set_inputs(prob, inputs)
@@ -44,7 +43,7 @@ def test_table6_point_runs_and_matches_kernel():
     assert prob.get_val("final_altitude")[0] > 1.0e5
 
 
-def test_units_are_converted():
+def test_units_are_converted(table6_inputs):
     prob = _problem()
     _set_inputs(prob, table6_inputs())
     prob.set_val("alpha_max", np.radians(5.731), units="rad")
@@ -58,7 +57,7 @@ def test_units_are_converted():
 
 
 @pytest.mark.filterwarnings("ignore::openmdao.utils.om_warnings.DerivativesWarning")
-def test_partials_against_central_difference():
+def test_partials_against_central_difference(table6_inputs, standin_tables):
     """Declared partials (forward fd, step 1e-6) against a central difference (step 1e-4).
 
     Coarse grids and steps keep the ~2 x 160 kernel calls cheap. Tolerance: the entries that
@@ -77,7 +76,7 @@ def test_partials_against_central_difference():
     assert_check_partials(data, atol=2e-2, rtol=2e-3)
 
 
-def test_timeseries_and_csv(tmp_path):
+def test_timeseries_and_csv(tmp_path, table6_inputs):
     prob = _problem(kick_steering="zero_alpha")
     inputs = table6_inputs()
     _set_inputs(prob, inputs)
@@ -116,7 +115,7 @@ def test_timeseries_and_csv(tmp_path):
     assert float(rows[-1][rows[0].index("V")]) == pytest.approx(ts["V"][-1], rel=1e-12)
 
 
-def test_failed_design_does_not_raise():
+def test_failed_design_does_not_raise(table6_inputs):
     prob = _problem()
     _set_inputs(prob, table6_inputs(stage1_thrust=5.0e4, coast2_time=-3.0))
     prob.run_model()
