@@ -126,3 +126,31 @@ class RobustPymooDriver(om.pymooDriver):
         meta = create_local_meta(case_name)
         meta.update(self._eval_meta)
         return meta
+
+    def set_design_from_pymoo(self, x: dict) -> None:
+        """Write a pymoo mixed-variable design (``{'name__i': value}``, driver-scaled) to the model.
+
+        Used after a run that found no feasible design, to leave the model at the least
+        infeasible individual instead of the last evaluated one.
+        """
+        dv_vec = self._vectors["design_var"]
+        continuous = []
+        for name, meta in self._designvars.items():
+            if name in self._designvars_discrete:
+                self._set_design_var(name, np.array([x[f"{name}__0"]]))
+            else:
+                size = meta["size"]
+                dv_vec[name] = np.array([x[f"{name}__{i}"] for i in range(size)])
+                continuous.append(name)
+        dv_vec.driver_scaling = True
+        self._set_design_vars(desvar_names=continuous, driver_scaling=True)
+
+    def least_infeasible(self) -> dict | None:
+        """The pymoo design with the smallest constraint violation (then objective), if any."""
+        res = getattr(self, "pymoo_results", None)
+        if res is None or res.algorithm is None:
+            return None
+        pop = res.algorithm.opt if res.algorithm.opt is not None else res.pop
+        if pop is None or len(pop) == 0:
+            return None
+        return pop[0].X

@@ -153,10 +153,15 @@ def optimize(case: Case, pop_size: int | None = None, generations: int | None = 
     t0 = time.perf_counter()
     prob.run_driver()
     wall = time.perf_counter() - t0
+    n_evals = driver.iter_count
+    if driver.fail:  # no feasible design: leave the model at the least infeasible one
+        x = driver.least_infeasible()
+        if x is not None:
+            driver.set_design_from_pymoo(x)
+            prob.run_model()
     prob.cleanup()
 
     res_now = results_of(prob, case)
-    n_evals = driver.iter_count
     best = res_now if (not driver.fail and res_now["feasible"]) else None
     result = {
         "case": case.source,
