@@ -44,7 +44,8 @@ def case_input_values(case: Case) -> dict[str, float]:
 
 
 def build_problem(case: Case, objective: str | None = None, driver: om.Driver | None = None,
-                  reports: bool | str | None = False, **problem_kwargs: Any) -> om.Problem:
+                  reports: bool | str | None = False, fixed_motors: bool = False,
+                  **problem_kwargs: Any) -> om.Problem:
     """A set-up ``om.Problem`` of the case, with the initial design and parameters set.
 
     Design variables: the two motor indices (integers) and the 13 continuous variables with
@@ -61,6 +62,9 @@ def build_problem(case: Case, objective: str | None = None, driver: om.Driver | 
         Driver to attach before setup (``optimize`` passes a configured pymooDriver).
     reports : bool, str or None
         OpenMDAO reports (off by default).
+    fixed_motors : bool
+        If True the motor indices are not design variables: the motors stay those of
+        ``case.initial_motors`` (per-pair optimization, ``slv-mdao enumerate``).
 
     Raises
     ------
@@ -72,8 +76,9 @@ def build_problem(case: Case, objective: str | None = None, driver: om.Driver | 
     if driver is not None:
         prob.driver = driver
     for slot in ("stage1_motor", "stage2_motor"):
-        prob.model.add_design_var(f"{slot}_index", lower=0,
-                                  upper=len(case.candidates[slot]) - 1)
+        if not fixed_motors:
+            prob.model.add_design_var(f"{slot}_index", lower=0,
+                                      upper=len(case.candidates[slot]) - 1)
     for name, var in case.variables.items():
         span = var.upper - var.lower
         prob.model.add_design_var(name, lower=var.lower, upper=var.upper, units=var.units,
