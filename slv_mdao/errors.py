@@ -29,3 +29,6 @@ class InputError(ValueError):
         self.value = value
         self.reason = reason
         super().__init__(f"{source}: field '{field}' = {value!r}: {reason}")
+
+    def __reduce__(self):
+        return (type(self), (self.source, self.field, self.value, self.reason))

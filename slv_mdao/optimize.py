@@ -73,10 +73,16 @@ def make_driver(case: Case, pop_size: int, generations: int, seed: int,
     driver = RobustPymooDriver(optimizer="MixedVariableGA", disp=False)
     driver.alg_settings["pop_size"] = pop_size
     if algorithm == "PairNichingGA":
-        from slv_mdao.search import pair_niching_settings
+        from slv_mdao.search import PairPolishCallback, pair_niching_settings, polish_schedule
 
+        budget = pop_size * generations
         driver.alg_settings.update(pair_niching_settings(case))
-    driver.run_settings["termination"] = ("n_gen", generations)
+        callback = PairPolishCallback(at_evals=polish_schedule(budget), budget=budget,
+                                      inner=callback)
+        # stop before the generation that would pass the budget (the initial point is +1)
+        driver.run_settings["termination"] = ("n_eval", budget - pop_size)
+    else:
+        driver.run_settings["termination"] = ("n_gen", generations)
     driver.run_settings["seed"] = seed
     driver.run_settings["verbose"] = False
     if callback is not None:

@@ -1,0 +1,202 @@
+"""``slv-mdao enumerate``: the certificate. Optimize the continuous design of every motor pair.
+
+For each admissible pair of catalog motors (pairs that break the catalog-only constraints
+C8 ``D_1 >= D_2`` or C9 ``m_1 >= m_2`` are skipped and listed as such), the 13 continuous
+variables are optimized by a multi-start local method:
+
+1. starts: the case's initial design plus ``n_starts - 1`` points of a scrambled Latin
+   hypercube over the variable bounds (seeded);
+2. from each start, SLSQP (``om.ScipyOptimizeDriver``) with central finite-difference
+   totals of the whole model (``approx_totals``), recorded by a ``SqliteRecorder``;
+3. the pair's optimum is the best feasible end point over the starts (feasible: every
+   ``g <= feasibility_tol``).
+
+The trajectory integrates a fixed number of steps per phase, so the model is smooth in
+the continuous variables and SLSQP converges tightly; the restarts guard against local
+optima (e.g. a coast that ends on the far side of apogee). Pairs run in parallel, one
+process per core.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from slv_mdao.case import Case, load_case
+
+FEASIBILITY_TOL = 1.0e-6
+
+
+def admissible_pairs(case: Case) -> tuple[list[tuple[int, int]], list[dict[str, Any]]]:
+    """Pairs to optimize and pairs skipped by the catalog-only constraints C8/C9."""
+    ok, skipped = [], []
+    for m1 in case.candidates["stage1_motor"]:
+        for m2 in case.candidates["stage2_motor"]:
+            reasons = []
+            if m2.diameter > m1.diameter:
+                reasons.append(f"C8: D2 {m2.diameter} m > D1 {m1.diameter} m")
+            if m2.motor_mass > m1.motor_mass:
+                reasons.append(f"C9: m2 {m2.motor_mass} kg > m1 {m1.motor_mass} kg")
+            if reasons:
+                skipped.append({"motors": [m1.id, m2.id], "skipped": "; ".join(reasons)})
+            else:
+                ok.append((m1.id, m2.id))
+    return ok, skipped
+
+
+def _starts(case: Case, n_starts: int, seed: int) -> list[dict[str, float]]:
+    from scipy.stats import qmc
+
+    names = list(case.variables)
+    lo = np.array([case.variables[n].lower for n in names])
+    hi = np.array([case.variables[n].upper for n in names])
+    starts = [{n: case.variables[n].initial for n in names}]
+    if n_starts > 1:
+        sample = qmc.LatinHypercube(d=len(names), seed=seed).random(n_starts - 1)
+        for row in qmc.scale(sample, lo, hi):
+            starts.append(dict(zip(names, row, strict=True)))
+    return starts
+
+
+def optimize_pair(case_path: str, motors: tuple[int, int], out_dir: str, seed: int,
+                  n_starts: int, maxiter: int) -> dict[str, Any]:
+    """Multi-start SLSQP of one motor pair; returns its certificate entry."""
+    import openmdao.api as om
+
+    from slv_mdao.problem import build_problem, results_of
+
+    base = load_case(case_path).with_overrides(
+        {"stage1_motor": str(motors[0]), "stage2_motor": str(motors[1])})
+    pair_dir = Path(out_dir) / "pairs" / f"{motors[0]}-{motors[1]}"
+    pair_dir.mkdir(parents=True, exist_ok=True)
+    best: dict[str, Any] | None = None
+    least: dict[str, Any] | None = None
+    evaluations = 0
+    t0 = time.perf_counter()
+    for k, start in enumerate(_starts(base, n_starts, seed)):
+        case = base.with_overrides({n: repr(float(v)) for n, v in start.items()})
+        drv = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=maxiter, tol=1e-9, disp=False)
+        drv.recording_options["record_inputs"] = False
+        drv.add_recorder(om.SqliteRecorder(str(pair_dir / f"start{k}.sqlite")))
+        prob = build_problem(case, fixed_motors=True, driver=drv)
+        prob.model.approx_totals(method="fd", step=1e-6, form="central")
+        try:
+            prob.run_driver()
+        except Exception as exc:  # a start that fails is reported, never fatal
+            print(f"pair {motors} start {k}: {type(exc).__name__}: {exc}")
+        res = results_of(prob, case)
+        evaluations += prob.model.trajectory.iter_count  # model runs, fd totals included
+        prob.cleanup()
+        worst = max(res["constraints"].values())
+        res["max_violation"] = worst
+        res["start"] = k
+        if worst <= FEASIBILITY_TOL and math.isfinite(res["objective"]["value"]):
+            if best is None or res["objective"]["value"] < best["objective"]["value"]:
+                best = res
+        if least is None or worst < least["max_violation"]:
+            least = res
+    chosen = best if best is not None else least
+    cons = chosen["constraints"]
+    active = sorted((k for k, v in cons.items() if v > -1e-4), key=lambda k: -cons[k])
+    return {
+        "motors": list(motors),
+        "feasible": best is not None,
+        "objective": chosen["objective"]["value"] if best is not None else None,
+        "objective_name": chosen["objective"]["output"],
+        "gross_mass_kg": chosen["gross_mass_kg"],
+        "design": chosen["design"],
+        "active_constraints": {k: cons[k] for k in active},
+        "most_violated": max(cons, key=cons.get),
+        "max_violation": chosen["max_violation"],
+        "evaluations": evaluations,
+        "starts": n_starts,
+        "wall_time_s": time.perf_counter() - t0,
+    }
+
+
+def enumerate_pairs(case: Case, out_dir: str | Path | None = None, seed: int = 1,
+                    workers: int = 1, budget: int | None = None, n_starts: int = 6,
+                    maxiter: int = 200) -> dict[str, Any]:
+    """Optimize every admissible motor pair; write ``certificate.json``.
+
+    Parameters
+    ----------
+    case : Case
+        The validated case (its file is re-read in each worker process).
+    out_dir : path or None
+        Output folder (default ``runs/<case stem>-enumerate-s<seed>``).
+    seed : int
+        Seed of the Latin-hypercube starts.
+    workers : int
+        Processes (pairs run in parallel).
+    budget : int or None
+        If given, the number of starts is chosen so that roughly this many model evaluations
+        are spent per pair (about 3,000 per start).
+    n_starts : int
+        Starts per pair (with the case's initial design as the first).
+    maxiter : int
+        SLSQP iterations per start.
+    """
+    if budget is not None:
+        n_starts = max(1, budget // 3000)
+    stem = Path(case.source).stem
+    out = Path(out_dir) if out_dir else Path("runs") / f"{stem}-enumerate-s{seed}"
+    out.mkdir(parents=True, exist_ok=True)
+    pairs, skipped = admissible_pairs(case)
+    t0 = time.perf_counter()
+    args = [(case.source, p, str(out), seed, n_starts, maxiter) for p in pairs]
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            entries = list(pool.map(_optimize_pair_star, args))
+    else:
+        entries = [optimize_pair(*a) for a in args]
+    feasible = [e for e in entries if e["feasible"]]
+    entries.sort(key=lambda e: (not e["feasible"], e["objective"] if e["feasible"] else
+                                e["max_violation"]))
+    cert = {
+        "case": case.source,
+        "objective": entries[0]["objective_name"] if entries else None,
+        "seed": seed,
+        "starts_per_pair": n_starts,
+        "method": "multi-start SLSQP (Latin hypercube + initial design), fd totals",
+        "feasibility_tol": FEASIBILITY_TOL,
+        "pairs": entries,
+        "skipped": skipped,
+        "best": feasible and min(feasible, key=lambda e: e["objective"]) or None,
+        "wall_time_s": time.perf_counter() - t0,
+        "evaluations": sum(e["evaluations"] for e in entries),
+    }
+    (out / "certificate.json").write_text(json.dumps(cert, indent=2))
+    cert["out_dir"] = str(out)
+    return cert
+
+
+def _optimize_pair_star(args):
+    return optimize_pair(*args)
+
+
+def format_certificate(cert: dict[str, Any]) -> str:
+    """The certificate as a table sorted by objective."""
+    lines = [f"certificate: {len(cert['pairs'])} pairs optimized, {len(cert['skipped'])} skipped,"
+             f" {cert['wall_time_s']:.0f} s, folder {cert.get('out_dir', '')}",
+             f"{'motors':>8} {'feasible':>9} {'objective':>12} {'gross kg':>10} "
+             f"{'binding / most violated':<40}"]
+    for e in cert["pairs"]:
+        obj = f"{e['objective']:12.2f}" if e["feasible"] else f"{'-':>12}"
+        why = (", ".join(e["active_constraints"]) if e["feasible"]
+               else f"{e['most_violated']} {e['max_violation']:+.3g}")
+        lines.append(f"{e['motors'][0]:>4}+{e['motors'][1]:<3} {str(e['feasible']):>9} {obj} "
+                     f"{e['gross_mass_kg']:10.1f} {why:<40}")
+    for s in cert["skipped"]:
+        lines.append(f"{s['motors'][0]:>4}+{s['motors'][1]:<3} {'skipped':>9}  {s['skipped']}")
+    if cert["best"]:
+        b = cert["best"]
+        lines.append(f"best: motors {b['motors'][0]} + {b['motors'][1]}, "
+                     f"objective {b['objective']:.2f}")
+    return "\n".join(lines)

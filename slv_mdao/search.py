@@ -1,0 +1,235 @@
+"""``PairNichingGA``: a mixed-integer search that finds the optimum reliably at the paper's budget.
+
+Built with pymoo's own mechanics inside the ``pymooDriver`` flow (``MixedVariableGA`` with
+a custom survival and a callback), so every evaluation goes through the driver and is
+recorded:
+
+- **Niching by motor pair** (:class:`PairNicheSurvival`): survival ranks feasibility first
+  (constraint violation, then objective) *within* each motor pair, then fills the next
+  population round-robin over the pairs, best pair first, at most ``max_share`` of the
+  population per pair. The stock survival lets the first pair that turns feasible take
+  over the population before the continuous variables of the others are explored; the
+  niches keep several pairs alive until they have been compared at their best.
+- **Local polish** (:class:`PairPolishCallback`): at scheduled generations the best
+  individual of each of the ``n_pairs`` leading motor pairs (among pairs that satisfy the
+  catalog-only constraints C8/C9) is polished by SLSQP over the continuous variables, in
+  the driver's scaled [0, 1] space, with forward-difference gradients evaluated as one
+  population (pymoo's evaluator, so the cases are recorded and counted). The polished
+  design replaces the worst member of the population. The trajectory integrates a fixed
+  number of steps per phase, which keeps the model smooth enough for SLSQP.
+
+The stock ``MixedVariableGA`` stays selectable (``[optimizer] algorithm``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pymoo.core.callback import Callback
+from pymoo.core.individual import Individual
+from pymoo.core.population import Population
+from pymoo.core.survival import Survival
+
+MOTOR_KEYS = ("stage1_motor_index__0", "stage2_motor_index__0")
+
+
+def pair_of(x: dict) -> tuple[int, int]:
+    """The motor pair (candidate indices) of a pymoo mixed-variable design."""
+    return int(x[MOTOR_KEYS[0]]), int(x[MOTOR_KEYS[1]])
+
+
+class PairNicheSurvival(Survival):
+    """Feasibility-first survival with niches by motor pair.
+
+    Parameters
+    ----------
+    max_share : float
+        Largest fraction of the surviving population one motor pair may hold while other
+        pairs still have candidates.
+    """
+
+    def __init__(self, max_share: float = 0.3) -> None:
+        super().__init__(filter_infeasible=False)
+        self.max_share = max_share
+
+    def _do(self, problem, pop, n_survive=None, **kwargs):
+        F, cv = pop.get("F", "cv")
+        order = np.lexsort([F[:, 0], cv])  # global feasibility-first ranking
+        niches: dict[tuple[int, int], list[int]] = {}
+        for i in order:
+            niches.setdefault(pair_of(pop[i].X), []).append(int(i))
+        cap = max(1, int(self.max_share * n_survive))
+        chosen: list[int] = []
+        # niches in the order of their best member; round-robin, up to `cap` each
+        queues = list(niches.values())
+        depth = 0
+        while len(chosen) < n_survive and depth < cap:
+            for q in queues:
+                if depth < len(q) and len(chosen) < n_survive:
+                    chosen.append(q[depth])
+            depth += 1
+        if len(chosen) < n_survive:  # fill with the best of the rest
+            taken = set(chosen)
+            chosen += [int(i) for i in order if i not in taken][: n_survive - len(chosen)]
+        chosen_arr = np.array(chosen)
+        # final order: feasibility first, so that elitist mating sees the best first
+        sub = np.lexsort([F[chosen_arr, 0], cv[chosen_arr]])
+        survivors = chosen_arr[sub]
+        pop.set("rank", np.full(len(pop), len(pop)))
+        for r, i in enumerate(survivors):
+            pop[i].set("rank", r)
+        return pop[survivors]
+
+
+class _Budget(Exception):
+    """Raised inside SLSQP's callbacks when the polish budget is spent."""
+
+
+class PairPolishCallback(Callback):
+    """Polish the leading motor pairs' best designs with SLSQP at scheduled generations.
+
+    Parameters
+    ----------
+    at_evals : tuple of int
+        Polish after the first generation at which this many evaluations are reached.
+    n_pairs : int
+        How many leading motor pairs to polish each time.
+    max_evals : int
+        Evaluations per polish of one design (gradients included).
+    budget : int or None
+        Total evaluation budget of the run: a polish never spends past it.
+    catalog_rows : tuple of int
+        Rows of G that depend only on the motor pair (C8, C9): pairs that violate them are
+        never polished.
+    step : float
+        Forward-difference step in the scaled [0, 1] variables.
+    inner : Callback or None
+        Another callback (progress display) called first.
+    """
+
+    def __init__(self, at_evals=(2000, 6000, 11000, 16000), n_pairs: int = 3,
+                 max_evals: int = 1200, budget: int | None = None, catalog_rows=(7, 8),
+                 step: float = 1e-6, inner: Callback | None = None):
+        super().__init__()
+        self.at_evals = sorted(at_evals)
+        self.budget = budget
+        self.n_pairs = n_pairs
+        self.max_evals = max_evals
+        self.catalog_rows = list(catalog_rows)
+        self.step = step
+        self.inner = inner
+        self.log: list[dict] = []
+
+    # -- helpers --------------------------------------------------------------------------
+    def _evaluate(self, algorithm, X: list[dict]):
+        pop = Population.create(*[Individual(X=x) for x in X])
+        algorithm.evaluator.eval(algorithm.problem, pop, algorithm=algorithm)
+        return pop
+
+    def _polish(self, algorithm, ind) -> Individual | None:
+        from scipy.optimize import minimize
+
+        problem = algorithm.problem
+        names = [k for k, v in problem.vars.items() if k not in MOTOR_KEYS]
+        lo = np.array([problem.vars[k].bounds[0] for k in names], dtype=float)
+        hi = np.array([problem.vars[k].bounds[1] for k in names], dtype=float)
+        fixed = {k: ind.X[k] for k in MOTOR_KEYS}
+        x0 = np.array([ind.X[k] for k in names], dtype=float)
+        n0 = algorithm.evaluator.n_eval
+        cap = self.max_evals
+        if self.budget is not None:
+            cap = min(cap, self.budget - n0 - len(algorithm.pop))
+        cache: dict[bytes, tuple] = {}
+        best = {"ind": None}
+
+        def to_x(v):
+            d = dict(fixed)
+            d.update({k: float(np.clip(val, a, b)) for k, val, a, b in zip(names, v, lo, hi,
+                                                                           strict=True)})
+            return d
+
+        def keep(pind):
+            if best["ind"] is None or (pind.CV[0], pind.F[0]) < (best["ind"].CV[0],
+                                                                 best["ind"].F[0]):
+                best["ind"] = pind
+
+        def fg(v, with_grad=False):
+            key = np.asarray(v).tobytes()
+            if key in cache and (not with_grad or cache[key][2] is not None):
+                return cache[key]
+            if algorithm.evaluator.n_eval - n0 + (len(v) + 1 if with_grad else 1) > cap:
+                raise _Budget
+            pts = [v]
+            if with_grad:
+                for j in range(len(v)):
+                    e = np.array(v, dtype=float)
+                    h = self.step * (hi[j] - lo[j])
+                    e[j] = e[j] + h if e[j] + h <= hi[j] else e[j] - h
+                    pts.append(e)
+            pop = self._evaluate(algorithm, [to_x(p) for p in pts])
+            for p in pop:
+                keep(p)
+            f0, g0 = pop[0].F[0], -pop[0].G
+            jf = jg = None
+            if with_grad:
+                jf = np.empty(len(v))
+                jg = np.empty((len(g0), len(v)))
+                for j in range(len(v)):
+                    dx = pts[j + 1][j] - v[j]
+                    jf[j] = (pop[j + 1].F[0] - f0) / dx
+                    jg[:, j] = (-pop[j + 1].G - g0) / dx
+            cache[key] = (f0, g0, (jf, jg) if with_grad else None)
+            return cache[key]
+
+        try:
+            minimize(lambda v: fg(v)[0], x0, jac=lambda v: fg(v, True)[2][0],
+                     bounds=list(zip(lo, hi, strict=True)), method="SLSQP",
+                     constraints=[{"type": "ineq", "fun": lambda v: fg(v)[1],
+                                   "jac": lambda v: fg(v, True)[2][1]}],
+                     options={"maxiter": 200, "ftol": 1e-9})
+        except _Budget:
+            pass
+        return best["ind"]
+
+    # -- pymoo hook -----------------------------------------------------------------------
+    def notify(self, algorithm) -> None:
+        if self.inner is not None:
+            self.inner.notify(algorithm)
+        n_eval = algorithm.evaluator.n_eval
+        due = [a for a in self.at_evals if a <= n_eval]
+        if not due:
+            return
+        self.at_evals = [a for a in self.at_evals if a > n_eval]
+        pop = algorithm.pop
+        F, CV, G = pop.get("F", "CV", "G")
+        order = np.lexsort([F[:, 0], CV[:, 0]])
+        leaders: dict[tuple[int, int], int] = {}
+        for i in order:
+            if np.any(G[i, self.catalog_rows] > 0):
+                continue
+            leaders.setdefault(pair_of(pop[i].X), int(i))
+            if len(leaders) == self.n_pairs:
+                break
+        new = []
+        for pair, i in leaders.items():
+            n0 = algorithm.evaluator.n_eval
+            polished = self._polish(algorithm, pop[i])
+            self.log.append({"generation": int(algorithm.n_gen), "pair": pair,
+                             "start_F": float(pop[i].F[0]), "start_CV": float(pop[i].CV[0]),
+                             "end_F": float(polished.F[0]) if polished is not None else None,
+                             "end_CV": float(polished.CV[0]) if polished is not None else None,
+                             "evaluations": int(algorithm.evaluator.n_eval - n0)})
+            if polished is not None:
+                new.append(polished)
+        if new:  # replace the worst members (the population is sorted by survival)
+            keep = len(pop) - len(new)
+            algorithm.pop = Population.merge(pop[order[:keep]], Population.create(*new))
+
+
+def pair_niching_settings(case) -> dict:
+    """``alg_settings`` for ``MixedVariableGA`` that make it the pair-niching search."""
+    return {"survival": PairNicheSurvival()}
+
+
+def polish_schedule(budget: int) -> tuple[int, ...]:
+    """Evaluation counts after which the leading pairs are polished (10/30/55/80 % of budget)."""
+    return tuple(int(f * budget) for f in (0.10, 0.30, 0.55, 0.80))
