@@ -1,0 +1,167 @@
+"""Flight of one design (paper Fig. 7): the ascent's main quantities against time.
+
+Eight panels: altitude, velocity, flight-path angle, angle of attack, dynamic pressure,
+axial and normal load factors against time, and altitude against ground range. The starts
+of phases 1-6 (pitch-over, stage-1 gravity turn, coast 1, stage-2 burn, coast 2, kick) are
+dotted vertical lines on every time panel; the limits of the paper's Table 4 that apply to
+a curve are dashed red lines; the transonic window 0.8 <= M <= 1.3 in which C6 asks for
+zero angle of attack is shaded on the angle-of-attack panel.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from slv_mdao.trajectory.kernel import R_EARTH
+
+#: Phase names (kernel phase numbers 0..6) and the short label drawn at their start.
+PHASES = (
+    ("vertical rise", "vert."),
+    ("pitch-over", "pitch-over"),
+    ("stage-1 gravity turn", "S1 turn"),
+    ("coast 1", "coast 1"),
+    ("stage-2 burn", "S2 burn"),
+    ("coast 2", "coast 2"),
+    ("kick (stage-3 burn)", "S3 kick"),
+)
+
+#: Gid of the artists, so that tests and users can find them.
+PHASE_GID = "phase_boundary"
+LIMIT_GID = "limit"
+DATA_GID = "data"
+
+
+def phase_starts(ts: Mapping[str, np.ndarray]) -> list[tuple[int, float]]:
+    """(phase number, start time) of every phase after the first that the flight reaches.
+
+    Parameters
+    ----------
+    ts : mapping
+        Time series from :func:`slv_mdao.problem.timeseries_of` (``t`` and ``phase``).
+    """
+    t = np.asarray(ts["t"], dtype=float)
+    phase = np.asarray(ts["phase"]).astype(int)
+    out = []
+    for k in range(1, len(PHASES)):
+        hit = np.flatnonzero(phase == k)
+        if hit.size:
+            out.append((k, float(t[hit[0]])))
+    return out
+
+
+def _limit(ax, y: float, label: str, below: bool = True) -> None:
+    ax.axhline(y, color="tab:red", ls="--", lw=1.0, gid=LIMIT_GID)
+    if label:
+        ax.annotate(label, xy=(0.35, y), xycoords=("axes fraction", "data"),
+                    xytext=(0, -3 if below else 3), textcoords="offset points", ha="left",
+                    va="top" if below else "bottom", color="tab:red", fontsize=8,
+                    bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none",
+                          "alpha": 0.8})
+
+
+def plot_flight(ts: Mapping[str, np.ndarray], limits: Mapping[str, float] | None = None,
+                title: str | None = None) -> Figure:
+    """The paper's Fig. 7 for one trajectory.
+
+    Parameters
+    ----------
+    ts : mapping
+        Time series from :func:`slv_mdao.problem.timeseries_of`: ``t`` (s), ``phase``,
+        ``h`` (m), ``V`` (m/s), ``gamma`` and ``alpha`` (deg), ``range_angle`` (deg),
+        ``mach``, ``q`` (Pa), ``n_x``, ``n_y``.
+    limits : mapping or None
+        The case's ``[constraints]`` (``case.constraints``): ``min_final_altitude`` (m),
+        ``min_final_velocity`` (m/s), ``max_dynamic_pressure`` (Pa),
+        ``max_axial_load_factor``, ``max_normal_load_factor``, ``max_flight_path_angle``
+        (deg), ``max_pitchover_end_mach``. Missing keys are not drawn.
+    title : str or None
+        Figure title.
+
+    Returns
+    -------
+    Figure
+        Eight axes; data lines have gid ``'data'``, phase starts ``'phase_boundary'``,
+        limits ``'limit'``.
+    """
+    lim = dict(limits or {})
+    t = np.asarray(ts["t"], dtype=float)
+    fig = Figure(figsize=(12.0, 13.0), layout="constrained")
+    axes = fig.subplots(4, 2)
+    panels = [
+        (axes[0, 0], np.asarray(ts["h"]) / 1e3, "altitude h (km)"),
+        (axes[0, 1], np.asarray(ts["V"]), "velocity V (m/s)"),
+        (axes[1, 0], np.asarray(ts["gamma"]), "flight-path angle γ (deg)"),
+        (axes[1, 1], np.asarray(ts["alpha"]), "angle of attack α (deg)"),
+        (axes[2, 0], np.asarray(ts["q"]) / 1e3, "dynamic pressure q (kPa)"),
+        (axes[2, 1], np.asarray(ts["n_x"]), "axial load factor n_x (-)"),
+        (axes[3, 0], np.asarray(ts["n_y"]), "normal load factor n_y (-)"),
+    ]
+    starts = phase_starts(ts)
+    for ax, y, label in panels:
+        ax.plot(t, y, color="tab:blue", lw=1.5, gid=DATA_GID)
+        ax.set_xlabel("time t (s)")
+        ax.set_ylabel(label)
+        ax.set_xlim(0.0, float(t[-1]) * 1.02 if t.size else 1.0)
+        ax.grid(True, alpha=0.3)
+        for _, ts_k in starts:
+            ax.axvline(ts_k, color="0.45", ls=":", lw=0.9, gid=PHASE_GID)
+    # phase names on the top panels
+    for ax in (axes[0, 0], axes[0, 1]):
+        for j, (k, ts_k) in enumerate(starts):  # staggered: short phases sit close together
+            ax.annotate(PHASES[k][1], xy=(ts_k, 1.0 - 0.16 * (j % 2)),
+                        xycoords=("data", "axes fraction"), xytext=(2, -3),
+                        textcoords="offset points", rotation=90, ha="left", va="top",
+                        fontsize=7, color="0.3")
+
+    if "min_final_altitude" in lim:
+        _limit(axes[0, 0], lim["min_final_altitude"] / 1e3,
+               f"C2: h_f ≥ {lim['min_final_altitude'] / 1e3:g} km", below=False)
+    if "min_final_velocity" in lim:
+        _limit(axes[0, 1], lim["min_final_velocity"],
+               f"C1: V_f ≥ {lim['min_final_velocity']:g} m/s", below=False)
+    if "max_dynamic_pressure" in lim:
+        _limit(axes[2, 0], lim["max_dynamic_pressure"] / 1e3,
+               f"C5: q ≤ {lim['max_dynamic_pressure'] / 1e3:g} kPa")
+    if "max_axial_load_factor" in lim:
+        _limit(axes[2, 1], lim["max_axial_load_factor"],
+               f"C3: n_x ≤ {lim['max_axial_load_factor']:g}")
+    if "max_normal_load_factor" in lim:
+        n = lim["max_normal_load_factor"]
+        _limit(axes[3, 0], n, f"C4: |n_y| ≤ {n:g}")
+        _limit(axes[3, 0], -n, "")
+    gam = np.asarray(ts["gamma"])
+    if gam.size:
+        tol = lim.get("max_flight_path_angle")
+        txt = f"final γ = {gam[-1]:+.3f}°" + (f" (C7: |γ_f| ≤ {tol:g}°)" if tol else "")
+        axes[1, 0].annotate(txt, xy=(0.98, 0.95), xycoords="axes fraction", ha="right",
+                            va="top", fontsize=8, color="tab:red" if tol else "k")
+    mach = np.asarray(ts["mach"])
+    trans = (mach >= 0.8) & (mach <= 1.3)
+    if np.any(trans):
+        axes[1, 1].axvspan(float(t[trans][0]), float(t[trans][-1]), color="tab:orange",
+                           alpha=0.25, lw=0, label="0.8 ≤ M ≤ 1.3 (C6: α = 0)")
+        axes[1, 1].legend(loc="lower right", fontsize=8)
+
+    ax = axes[3, 1]
+    ground = np.radians(np.asarray(ts["range_angle"], dtype=float)) * R_EARTH / 1e3
+    h_km = np.asarray(ts["h"]) / 1e3
+    ax.plot(ground, h_km, color="tab:blue", lw=1.5, gid=DATA_GID)
+    phase = np.asarray(ts["phase"]).astype(int)
+    markers = "os^vDP*"
+    for j, (k, ts_k) in enumerate(starts):
+        i = int(np.flatnonzero(phase == k)[0])
+        ax.plot(ground[i], h_km[i], markers[j % len(markers)], ms=5, ls="none",
+                color=f"C{j + 1}", gid=PHASE_GID, label=f"{PHASES[k][0]} starts, {ts_k:.1f} s")
+    if starts:
+        ax.legend(loc="lower right", fontsize=7, title="phase starts", title_fontsize=7)
+    if "min_final_altitude" in lim:
+        _limit(ax, lim["min_final_altitude"] / 1e3, "")
+    ax.set_xlabel("ground range (km)")
+    ax.set_ylabel("altitude h (km)")
+    ax.grid(True, alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    return fig

@@ -1,0 +1,62 @@
+"""Constraint margins of one design: one horizontal bar per constraint of Table 4.
+
+The margin of constraint ``i`` is ``-g_i`` with the normalized ``g`` of
+:mod:`slv_mdao.constraints.constraints_comp` (a fraction of the limit for most, see
+``CONSTRAINTS``): positive is satisfied (green), negative violated (red). Bars longer than
+the axis range are clipped at its edge and carry their value.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from slv_mdao.constraints.constraints_comp import CONSTRAINTS
+
+#: Margins beyond this magnitude are clipped in the drawing (value still written).
+CLIP = 1.5
+
+
+def plot_margins(constraints: Mapping[str, float], title: str | None = None) -> Figure:
+    """Bar chart of the constraint margins ``-g`` of one design.
+
+    Parameters
+    ----------
+    constraints : mapping
+        Constraint name -> normalized value ``g`` (feasible when ``g <= 0``), e.g.
+        ``results_of(prob, case)['constraints']``; drawn in the order of ``CONSTRAINTS``.
+    title : str or None
+        Axes title.
+
+    Returns
+    -------
+    Figure
+        One axes with one bar per constraint (C1 at the top).
+    """
+    names = [n for n in CONSTRAINTS if n in constraints]
+    margin = np.array([0.0 - float(constraints[n]) for n in names]) + 0.0  # no "-0.000"
+    shown = np.clip(np.nan_to_num(margin, nan=-CLIP, posinf=CLIP, neginf=-CLIP), -CLIP, CLIP)
+    colors = ["tab:green" if m >= 0 else "tab:red" for m in margin]
+    labels = [f"{CONSTRAINTS[n][0]} {n.split('_', 1)[1].replace('_', ' ')}" for n in names]
+    fig = Figure(figsize=(9.0, 0.42 * len(names) + 1.6), layout="constrained")
+    ax = fig.add_subplot()
+    y = np.arange(len(names))[::-1]
+    ax.barh(y, shown, color=colors, height=0.65)
+    for yi, m, s in zip(y, margin, shown, strict=True):
+        inside = abs(s) > 0.35 * CLIP
+        ax.text(s - np.sign(s) * 0.02 if inside else s + (0.02 if s >= 0 else -0.02), yi,
+                f"{m:+.3f}", va="center",
+                ha=("right" if s >= 0 else "left") if inside else ("left" if s >= 0 else
+                                                                    "right"),
+                fontsize=8, color="white" if inside else "k")
+    ax.axvline(0.0, color="k", lw=1.0)
+    ax.set_yticks(y, labels)
+    ax.set_xlim(-CLIP * 1.05, CLIP * 1.05)
+    ax.set_xlabel("margin  −g  (> 0 satisfied; fraction of the limit, C7: (γ_f/γ_tol)² − 1)")
+    ax.grid(True, axis="x", alpha=0.3)
+    n_bad = int(np.sum(margin < 0))
+    ax.set_title(title or ("all constraints satisfied" if n_bad == 0
+                           else f"{n_bad} constraint(s) violated"))
+    return fig

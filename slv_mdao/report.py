@@ -1,0 +1,313 @@
+"""``write_report``: figures and a Markdown report of a run folder, without re-optimizing.
+
+Reads the run folder with :func:`slv_mdao.history.load_run`, picks the best feasible case of
+the recorder (else the least infeasible one), runs the model once at that design (for the
+time series, the geometry and the masses), and writes into the run folder:
+
+- ``figures/flight.png`` (paper Fig. 7), ``figures/vehicle.png`` (Fig. 6),
+  ``figures/margins.png``, ``figures/convergence.png``, ``figures/motor_pairs.png``,
+  ``figures/design_space.png`` (and ``.svg`` on request);
+- ``cases.csv``: every recorded case (:meth:`slv_mdao.history.RunHistory.to_csv`);
+- ``report.md``: best design vs the paper's Table 6, third stage vs Table 7, constraints
+  with margins, run statistics.
+
+The OpenMDAO report plugin (a launcher report beside OpenMDAO's own after ``run_driver``) is
+in :mod:`slv_mdao.reports_plugin`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from slv_mdao.constraints.constraints_comp import CONSTRAINTS
+from slv_mdao.history import EvaluatedCase, RunHistory, load_run, model_at
+
+FIGURES_DIR = "figures"
+REPORT_FILE = "report.md"
+CASES_CSV = "cases.csv"
+
+#: The paper's Table 6 (optimum values of the variables): the comparison column of the
+#: continuous variables when the case has a ``[paper_reference]``.
+PAPER_TABLE6: dict[str, float] = {
+    "stage1_motor": 12, "stage2_motor": 22, "motor_length": 0.90, "motor_diameter": 0.83,
+    "chamber_pressure": 77.42e5, "exit_pressure": 0.133e5, "grain_shape_coeff": 1.14,
+    "burn_rate": 6.71e-3, "grain_density": 1683.1, "vertical_time": 3.01,
+    "pitchover_end_time": 21.57, "coast1_time": 4.46, "coast2_time": 372.61,
+    "alpha_max": 5.731, "maneuver_param": 0.319,
+}
+
+#: Table 7 rows: label, unit, key of ``results_of(...)['stage3']``, scale, paper key.
+TABLE7_ROWS = (
+    ("third-stage mass", "kg", "total_mass_kg", 1.0, "stage3_total_mass"),
+    ("grain mass", "kg", "grain_mass_kg", 1.0, "stage3_grain_mass"),
+    ("structural (inert) mass", "kg", "structural_mass_kg", 1.0, "stage3_structural_mass"),
+    ("mass fraction", "-", "mass_fraction", 1.0, "stage3_mass_fraction"),
+    ("vacuum thrust", "kN", "thrust_vac_N", 1e-3, "stage3_thrust"),
+    ("vacuum specific impulse", "N.s/kg", "isp_vac_m_s", 1.0, "stage3_isp"),
+    ("expansion ratio", "-", "expansion_ratio", 1.0, "stage3_expansion_ratio"),
+    ("burn time", "s", "burn_time_s", 1.0, "stage3_burn_time"),
+    ("throat diameter", "m", "throat_diameter_m", 1.0, None),
+    ("exit diameter", "m", "exit_diameter_m", 1.0, None),
+    ("grain fineness", "-", "grain_fineness", 1.0, None),
+    ("case wall thickness", "mm", "case_wall_thickness_mm", 1.0, None),
+)
+
+
+def _fmt(v: Any, digits: int = 5) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, (int,)) and not isinstance(v, bool):
+        return str(v)
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    if not math.isfinite(f):
+        return "—"
+    return f"{f:.{digits}g}"
+
+
+def _diff(v: Any, ref: Any) -> str:
+    try:
+        v, ref = float(v), float(ref)
+    except (TypeError, ValueError):
+        return ""
+    if ref == 0 or not (math.isfinite(v) and math.isfinite(ref)):
+        return ""
+    return f"{100.0 * (v / ref - 1.0):+.1f} %"
+
+
+def constraint_rows(res: dict[str, Any], geo: dict[str, Any],
+                    limits: dict[str, float]) -> list[tuple[str, str, str, str, float]]:
+    """Constraint table rows: (id, quantity, value, limit, g).
+
+    Parameters
+    ----------
+    res : dict
+        ``results_of(prob, case)``.
+    geo : dict
+        :func:`slv_mdao.plots.vehicle.vehicle_geometry` of the same point.
+    limits : dict
+        ``case.constraints``.
+    """
+    tr, s3 = res["trajectory"], res["stage3"]
+    lim = limits.get
+    q = {
+        "c01_final_velocity": ("final velocity (m/s)", tr["final_velocity_m_s"],
+                               f">= {_fmt(lim('min_final_velocity'))}"),
+        "c02_final_altitude": ("final altitude (km)", tr["final_altitude_m"] / 1e3,
+                               f">= {_fmt((lim('min_final_altitude') or math.nan) / 1e3)}"),
+        "c03_axial_load": ("max axial load factor", tr["max_axial_load_factor"],
+                           f"<= {_fmt(lim('max_axial_load_factor'))}"),
+        "c04_normal_load": ("max normal load factor", tr["max_normal_load_factor"],
+                            f"<= {_fmt(lim('max_normal_load_factor'))}"),
+        "c05_dynamic_pressure": ("max dynamic pressure (kPa)",
+                                 tr["max_dynamic_pressure_Pa"] / 1e3,
+                                 f"<= {_fmt((lim('max_dynamic_pressure') or math.nan) / 1e3)}"),
+        "c06_pitchover_mach": ("Mach at pitch-over end", tr["pitchover_end_mach"],
+                               f"<= {_fmt(lim('max_pitchover_end_mach'))}"),
+        "c07_flight_path_angle": ("final flight-path angle (deg)",
+                                  tr["final_flight_path_angle_deg"],
+                                  f"abs <= {_fmt(lim('max_flight_path_angle'))}"),
+        "c08_diameter": ("stage-2 diameter (m)", geo["stage2_diameter"],
+                         f"<= D1 = {_fmt(geo['stage1_diameter'])}"),
+        "c09_motor_mass": ("stage-2 motor mass (kg)", geo["stage2_motor_mass"],
+                           f"<= m1 = {_fmt(geo['stage1_motor_mass'])}"),
+        "c10_vehicle_length": ("vehicle length (m)", res["length_m"],
+                               f"<= {_fmt(lim('max_vehicle_length'))}"),
+        "c11_grain_fineness": ("grain fineness", s3["grain_fineness"],
+                               f"< {_fmt(lim('max_grain_fineness'))}"),
+        "c12_stage3_thrust_to_weight": ("stage-3 thrust/weight", tr["stage3_thrust_to_weight"],
+                                        f">= {_fmt(lim('min_stage3_thrust_to_weight'))}"),
+        "c13_exit_diameter": ("exit diameter / D_m3",
+                              s3["exit_diameter_m"] / geo["motor_diameter"],
+                              f"<= {_fmt(lim('max_exit_diameter_ratio'))}"),
+        "c14_burn_time": ("stage-3 burn time (s)", s3["burn_time_s"],
+                          f"<= {_fmt(lim('max_burn_time'))}"),
+    }
+    rows = []
+    for name, (pid, _) in CONSTRAINTS.items():
+        label, val, limit = q[name]
+        rows.append((pid, label, _fmt(val), limit, float(res["constraints"][name])))
+    return rows
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return out
+
+
+def _run_statistics(run: RunHistory) -> list[str]:
+    r = run.result
+    gens = run.generations()
+    rows = [["status", "finished" if run.complete else
+             "interrupted: no result.json, statistics from the recorder only"],
+            ["recorded cases", str(len(run.cases))],
+            ["GA evaluations in the recorder", str(len(run.ga_cases()))],
+            ["failed evaluations in the recorder", str(run.n_failed)],
+            ["feasible evaluations", str(run.n_feasible)],
+            ["generations recorded", str(len(gens))],
+            ["generation of a case", run.generation_source]]
+    if r is not None:
+        failed = r.get("failed_evaluations") or {}
+        rows += [["algorithm", str(r.get("algorithm"))],
+                 ["population / generations / seed",
+                  f"{r.get('pop_size')} / {r.get('generations')} / {r.get('seed')}"],
+                 ["evaluations (driver)", str(r.get("evaluations"))],
+                 ["failed evaluations (driver)",
+                  f"{sum(failed.values())} ("
+                  + ", ".join(f"{k} {v}" for k, v in failed.items()) + ")"],
+                 ["wall time", f"{_fmt(r.get('wall_time_s'), 4)} s"],
+                 ["time per evaluation", f"{_fmt(r.get('time_per_evaluation_ms'), 3)} ms"]]
+    else:
+        rows += [["algorithm", run.case.optimizer.algorithm + " (case file)"],
+                 ["population (case file)", str(run.case.optimizer.pop_size)],
+                 ["wall time", "unknown (interrupted run)"]]
+    return _table(["quantity", "value"], rows)
+
+
+def _design_table(run: RunHistory, best: EvaluatedCase, res: dict[str, Any]) -> list[str]:
+    paper = run.case.paper_reference
+    ref = {**PAPER_TABLE6, **paper} if paper else {}
+    header = ["variable", "lower", "upper", "this run"] + (["paper", "diff"] if ref else [])
+    rows = []
+    for slot in ("stage1_motor", "stage2_motor"):
+        ids = sorted(m.id for m in run.case.candidates[slot])
+        row = [slot, str(ids[0]), str(ids[-1]), str(best.design[slot])]
+        if ref:
+            row += [_fmt(ref.get(slot)), ""]
+        rows.append(row)
+    for name, var in run.case.variables.items():
+        unit = f" ({var.units})" if var.units else ""
+        row = [name + unit, _fmt(var.lower), _fmt(var.upper), _fmt(best.design[name])]
+        if ref:
+            row += [_fmt(ref.get(name)), _diff(best.design[name], ref.get(name))]
+        rows.append(row)
+    for label, val, key in (("gross lift-off mass (kg)", res["gross_mass_kg"], "gross_mass"),
+                            ("vehicle length (m)", res["length_m"], "vehicle_length")):
+        row = [label, "", "", _fmt(val)]
+        if ref:
+            row += [_fmt(ref.get(key)), _diff(val, ref.get(key))]
+        rows.append(row)
+    return _table(header, rows)
+
+
+def _stage3_table(run: RunHistory, res: dict[str, Any]) -> list[str]:
+    paper = run.case.paper_reference
+    header = ["quantity", "unit", "this run"] + (["paper", "diff"] if paper else [])
+    rows = []
+    for label, unit, key, scale, pkey in TABLE7_ROWS:
+        val = res["stage3"][key] * scale
+        row = [label, unit, _fmt(val)]
+        if paper:
+            pval = paper.get(pkey) if pkey else None
+            if pval is not None and pkey == "stage3_thrust":
+                pval = pval * 1e-3
+            row += [_fmt(pval), _diff(val, pval)]
+        rows.append(row)
+    return _table(header, rows)
+
+
+def write_report(run_dir: Path, svg: bool = False) -> Path:
+    """Write the figures and ``report.md`` of a run folder.
+
+    Parameters
+    ----------
+    run_dir : Path
+        Folder written by ``slv-mdao optimize`` (finished or interrupted).
+    svg : bool
+        Also write every figure as SVG.
+
+    Returns
+    -------
+    Path
+        The written ``report.md``.
+
+    Raises
+    ------
+    InputError
+        If ``run_dir`` is not a run folder (see :func:`slv_mdao.history.load_run`).
+    """
+    from slv_mdao.plots.flight import plot_flight
+    from slv_mdao.plots.history import plot_convergence, plot_design_space, plot_motor_pairs
+    from slv_mdao.plots.margins import plot_margins
+    from slv_mdao.plots.vehicle import plot_vehicle, vehicle_geometry
+    from slv_mdao.problem import results_of, timeseries_of
+
+    run_dir = Path(run_dir)
+    run = load_run(run_dir)
+    fig_dir = run_dir / FIGURES_DIR
+    fig_dir.mkdir(exist_ok=True)
+    run.to_csv(run_dir / CASES_CSV)
+    best, feasible = run.best()
+
+    figures: dict[str, Any] = {}
+    res = geo = None
+    if best is not None:
+        prob = model_at(run.case, best.design)
+        res = results_of(prob, run.case)
+        geo = vehicle_geometry(prob)
+        kind = "best feasible design" if feasible else "least infeasible design"
+        figures["vehicle"] = plot_vehicle(geo)
+        ts = timeseries_of(prob)
+        figures["flight"] = plot_flight(ts, run.case.constraints,
+                                        title=f"flight of the {kind} (case {best.index})")
+        figures["margins"] = plot_margins(res["constraints"],
+                                          title=f"constraint margins of the {kind}")
+    figures["convergence"] = plot_convergence(run)
+    figures["motor_pairs"] = plot_motor_pairs(run)
+    figures["design_space"] = plot_design_space(run)
+    for name, fig in figures.items():
+        fig.savefig(fig_dir / f"{name}.png", dpi=110)
+        if svg:
+            fig.savefig(fig_dir / f"{name}.svg")
+
+    lines = [f"# Launcher report: {run.case.title}", "",
+             f"Run folder `{run_dir}`; case `{run.case.source}`; objective "
+             f"`{run.objective_name}`.", ""]
+    if best is None:
+        lines += ["**No successful evaluation in this run**: no design to show.", ""]
+    else:
+        kind = "Best feasible design" if feasible else \
+            "No feasible design: least infeasible design"
+        lines += [f"**{kind}**: recorder case {best.index} (generation "
+                  f"{best.generation if best.generation is not None else 're-evaluation'}), "
+                  f"{run.objective_name} = {_fmt(best.objective, 6)}, violation "
+                  f"{_fmt(best.violation, 4)}.", ""]
+        if not feasible:
+            lines += ["The GA ended without a feasible design; the tables and figures show "
+                      "the least infeasible case (smallest sum of positive constraint "
+                      "values).", ""]
+        lines += ["![vehicle](figures/vehicle.png)", "",
+                  "## Design variables (paper Table 6)", ""]
+        lines += _design_table(run, best, res)
+        lines += ["", "## Third stage (paper Table 7)", ""]
+        lines += _stage3_table(run, res)
+        lines += ["", "## Constraints (paper Table 4)", "",
+                  "g is the normalized constraint value (feasible when g <= 0); margin = -g.",
+                  ""]
+        crow = [[pid, label, val, limit, f"{g:+.4f}", f"{-g + 0.0:+.4f}",
+                 "ok" if g <= 0 else "**violated**"]
+                for pid, label, val, limit, g in constraint_rows(res, geo,
+                                                                 run.case.constraints)]
+        lines += _table(["id", "quantity", "value", "limit", "g", "margin", "status"], crow)
+        lines += ["", "![margins](figures/margins.png)", "", "## Flight (paper Fig. 7)", "",
+                  "![flight](figures/flight.png)", ""]
+        tr = res["trajectory"]
+        lines += [f"Final altitude {tr['final_altitude_m'] / 1e3:.1f} km, final velocity "
+                  f"{tr['final_velocity_m_s']:.1f} m/s, ground range {tr['range_km']:.0f} km, "
+                  f"time of stage-3 burnout {float(ts['t'][-1]):.1f} s (the model's flight "
+                  "ends there).", ""]
+    lines += ["## Run statistics", ""]
+    lines += _run_statistics(run)
+    lines += ["", "![convergence](figures/convergence.png)", "",
+              "![motor pairs](figures/motor_pairs.png)", "",
+              "![design space](figures/design_space.png)", "",
+              f"Every recorded case: `{CASES_CSV}`.", ""]
+    path = run_dir / REPORT_FILE
+    path.write_text("\n".join(lines))
+    return path
+
