@@ -114,8 +114,10 @@ class RunHistory:
     cases : list of EvaluatedCase
         Every recorded evaluation, in order.
     generation_source : str
-        How the generation of each case was found: ``'result.json history'``,
-        ``'inferred from [optimizer] pop_size'`` or ``'unknown'``.
+        How the generation of each case was found: ``'result.json history'`` or
+        ``'inferred from ... pop_size ...'`` (interrupted run).
+    inferred_pop_size : int
+        Population size used for the inference (0 when ``result.json`` gave the mapping).
     """
 
     run_dir: Path
@@ -124,6 +126,7 @@ class RunHistory:
     objective_name: str
     cases: list[EvaluatedCase] = field(default_factory=list)
     generation_source: str = "unknown"
+    inferred_pop_size: int = 0
 
     @property
     def complete(self) -> bool:
@@ -132,10 +135,10 @@ class RunHistory:
 
     @property
     def pop_size(self) -> int:
-        """Population size: from ``result.json``, else the case's ``[optimizer]``."""
+        """Population size: from ``result.json``, else the one used for the mapping."""
         if self.result is not None:
             return int(self.result["pop_size"])
-        return int(self.case.optimizer.pop_size)
+        return self.inferred_pop_size or int(self.case.optimizer.pop_size)
 
     @property
     def n_failed(self) -> int:
@@ -301,13 +304,17 @@ def _load_case_of_run(run_dir: Path, result: dict[str, Any] | None) -> Case:
                      "motor indices cannot be mapped to catalog ids")
 
 
-def load_run(run_dir: str | Path) -> RunHistory:
+def load_run(run_dir: str | Path, pop_size: int | None = None) -> RunHistory:
     """Read a run folder (finished or interrupted).
 
     Parameters
     ----------
     run_dir : str or Path
         Folder written by ``slv-mdao optimize`` / :func:`slv_mdao.optimize.optimize`.
+    pop_size : int or None
+        Population size of an interrupted run (the ``--pop`` it was started with), used to
+        map its cases to generations; default: the case's ``[optimizer] pop_size`` (the
+        recorder does not store it). Ignored when ``result.json`` exists.
 
     Returns
     -------
@@ -347,13 +354,18 @@ def load_run(run_dir: str | Path) -> RunHistory:
         raise InputError(str(rec), RECORDER_FILE, str(rec), "holds no driver case")
 
     bounds = _generation_bounds(result)
+    pop = 0
     if bounds is not None:
         source = "result.json history"
-    elif case.optimizer.pop_size > 0:
-        pop = int(result["pop_size"]) if result else int(case.optimizer.pop_size)
-        source = "inferred from [optimizer] pop_size"
-    else:  # pragma: no cover - pop_size is validated >= 2 by load_case
-        source = "unknown"
+    elif pop_size is not None:
+        if pop_size < 1:
+            raise InputError("load_run", "pop_size", pop_size, "must be >= 1")
+        pop, source = int(pop_size), f"inferred from the given pop_size {pop_size}"
+    elif result is not None:
+        pop, source = int(result["pop_size"]), "inferred from result.json pop_size"
+    else:
+        pop = int(case.optimizer.pop_size)
+        source = f"inferred from [optimizer] pop_size {pop} of case.toml"
 
     first = reader.get_case(ids[0])
     obj_name = (result or {}).get("objective") or next(
@@ -389,7 +401,7 @@ def load_run(run_dir: str | Path) -> RunHistory:
             design=design, objective=_scalar(out[obj_name]),
             constraints={k: _scalar(out[k]) for k in CONSTRAINTS}))
     return RunHistory(run_dir=run_dir, case=case, result=result, objective_name=obj_name,
-                      cases=cases, generation_source=source)
+                      cases=cases, generation_source=source, inferred_pop_size=pop)
 
 
 def model_at(case: Case, design: dict[str, Any]):
