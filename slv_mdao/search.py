@@ -15,7 +15,9 @@ recorded:
   catalog-only constraints C8/C9) is polished by SLSQP over the continuous variables, in
   the driver's scaled [0, 1] space, with forward-difference gradients evaluated as one
   population (pymoo's evaluator, so the cases are recorded and counted). The polished
-  design replaces the worst member of the population. The trajectory integrates a fixed
+  design replaces the worst member of the population. A pair is polished again only if
+  the GA has since improved on its polished design, so each polish explores new pairs:
+  over the run the leading pairs are polished in turn. The trajectory integrates a fixed
   number of steps per phase, which keeps the model smooth enough for SLSQP.
 
 The stock ``MixedVariableGA`` stays selectable (``[optimizer] algorithm``).
@@ -118,6 +120,7 @@ class PairPolishCallback(Callback):
         self.step = step
         self.inner = inner
         self.log: list[dict] = []
+        self.polished: dict[tuple[int, int], float] = {}
 
     # -- helpers --------------------------------------------------------------------------
     def _evaluate(self, algorithm, X: list[dict]):
@@ -202,11 +205,17 @@ class PairPolishCallback(Callback):
         pop = algorithm.pop
         F, CV, G = pop.get("F", "CV", "G")
         order = np.lexsort([F[:, 0], CV[:, 0]])
-        leaders: dict[tuple[int, int], int] = {}
+        # leading pairs not yet polished (or improved by the GA since their polish)
+        best_of: dict[tuple[int, int], int] = {}
         for i in order:
             if np.any(G[i, self.catalog_rows] > 0):
                 continue
-            leaders.setdefault(pair_of(pop[i].X), int(i))
+            best_of.setdefault(pair_of(pop[i].X), int(i))
+        leaders: dict[tuple[int, int], int] = {}
+        for pair, i in best_of.items():
+            done = self.polished.get(pair)
+            if done is None or (CV[i, 0] <= 0 and F[i, 0] < done - 1e-9):
+                leaders[pair] = i
             if len(leaders) == self.n_pairs:
                 break
         new = []
@@ -220,6 +229,7 @@ class PairPolishCallback(Callback):
                              "evaluations": int(algorithm.evaluator.n_eval - n0)})
             if polished is not None:
                 new.append(polished)
+                self.polished[pair] = float(polished.F[0]) if polished.CV[0] <= 0 else np.inf
         if new:  # replace the worst members (the population is sorted by survival)
             keep = len(pop) - len(new)
             algorithm.pop = Population.merge(pop[order[:keep]], Population.create(*new))
