@@ -23,6 +23,7 @@ from slv_mdao.case import Case
 from slv_mdao.driver import RobustPymooDriver
 from slv_mdao.errors import InputError
 from slv_mdao.problem import build_problem, objective_output, results_of
+from slv_mdao.recorder import RunRecorder
 
 RECORDER_FILE = "cases.sqlite"
 RESULT_FILE = "result.json"
@@ -154,7 +155,7 @@ def optimize(case: Case, pop_size: int | None = None, generations: int | None = 
                                 every=max(1, generations // 40),
                                 objective_ref=OBJECTIVE_REF.get(obj_name, 1.0))
     driver = make_driver(case, pop_size, generations, seed, algorithm, callback)
-    driver.add_recorder(om.SqliteRecorder(str(rec_path)))
+    driver.add_recorder(RunRecorder(str(rec_path)))
     prob = build_problem(case, driver=driver)
     t0 = time.perf_counter()
     prob.run_driver()
