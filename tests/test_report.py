@@ -48,7 +48,7 @@ def test_write_report(report_run, paper_case):
     cons = _table(md, "## Constraints")
     assert [r[0] for r in cons] == [f"C{i}" for i in range(1, 15)]
     for r, (name, g) in zip(cons, res["constraints"].items(), strict=True):
-        assert float(r[4]) == pytest.approx(g, abs=6e-5), name
+        assert float(r[4]) == pytest.approx(g, rel=1e-3, abs=1e-12), name
         assert r[6] == ("ok" if g <= 0 else "**violated**")
 
     t6 = {r[0]: r for r in _table(md, "## Design variables")}

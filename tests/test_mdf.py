@@ -1,0 +1,88 @@
+"""The MDF model as a whole: units and descriptions, parameters, paper-point regression."""
+
+import numpy as np
+import pytest
+
+from slv_mdao.problem import build_problem, evaluate, free_inputs
+
+
+@pytest.fixture(scope="module")
+def paper_eval(paper_case):
+    return evaluate(paper_case)
+
+
+def test_every_variable_has_units_and_desc(paper_eval):
+    prob, _ = paper_eval
+    meta = prob.model.get_io_metadata(iotypes=("input", "output"),
+                                      metadata_keys=["units", "desc"])
+    missing_desc = [n for n, m in meta.items() if not m["desc"] and "_auto_ivc" not in n]
+    assert not missing_desc
+    # dimensionless variables are the only ones without units; spot-check the physical ones
+    for name in ("gross_mass", "burn_time", "final_velocity", "CD", "max_dynamic_pressure"):
+        prom = [m for m in meta.values() if m["prom_name"] == name]
+        assert prom, name
+        assert (prom[0]["units"] is not None) == (name != "CD"), name
+
+
+def test_parameters_are_free_inputs(paper_eval, paper_case):
+    prob, _ = paper_eval
+    free = free_inputs(prob)
+    for key in paper_case.parameters:
+        assert key in free
+    for key in ("case_strength", "safety_factor", "nose_fineness", "min_final_velocity"):
+        assert key in free
+    assert "grain_mass" not in free and "motor_length" not in free
+
+
+def test_paper_point_regression(paper_eval):
+    """Table 7 and the gross mass at the Table 6 design, with the issue's tolerances."""
+    _, r = paper_eval
+    s3 = r["stage3"]
+    assert abs(s3["grain_mass_kg"] / 762.1 - 1) < 0.02
+    assert abs(s3["thrust_vac_N"] / 33820 - 1) < 0.02
+    assert abs(s3["isp_vac_m_s"] / 2702.8 - 1) < 0.02
+    assert abs(s3["burn_time_s"] / 60.9 - 1) < 0.02
+    assert abs(s3["total_mass_kg"] / 893.6 - 1) < 0.03
+    assert abs(s3["structural_mass_kg"] / 131.2 - 1) < 0.10
+    assert abs(r["gross_mass_kg"] / 23530 - 1) < 0.005
+    assert abs(r["length_m"] / 16.12 - 1) < 0.05
+
+
+def test_table6_flight_reaches_space(paper_eval):
+    """The Table 6 design flies to orbital speed well above the atmosphere."""
+    _, r = paper_eval
+    tr = r["trajectory"]
+    assert tr["status"] == 0
+    assert tr["final_altitude_m"] > 300e3
+    assert tr["final_velocity_m_s"] > 7000.0
+    assert 0.0 < tr["max_dynamic_pressure_Pa"] < 2e5
+
+
+def test_objective_choice(paper_case):
+    for name, out in (("cost", "total_cost"), ("development_time", "development_time")):
+        prob = build_problem(paper_case, objective=name)
+        prob.run_model()
+        objs = prob.driver.get_objective_values(driver_scaling=False)
+        assert list(objs) == [out]
+        assert objs[out][0] == pytest.approx(prob.get_val(out)[0])
+
+
+def test_user_objective_by_import_path(paper_case):
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent / "helpers"))
+    prob = build_problem(paper_case, objective="flaky_objective:FlakyGrossMass")
+    prob.run_model()
+    assert prob.get_val("objective")[0] == pytest.approx(prob.get_val("gross_mass")[0])
+
+
+def test_total_derivatives_of_the_model_by_fd(paper_case):
+    """Totals of the objective and constraints w.r.t. the continuous variables exist (fd)."""
+    prob = build_problem(paper_case, fixed_motors=True)
+    prob.model.approx_totals(method="fd", step=1e-6, form="central")
+    prob.run_model()
+    tot = prob.compute_totals(of=["gross_mass", "c01_final_velocity"],
+                              wrt=["motor_diameter", "coast2_time"])
+    assert tot["gross_mass", "motor_diameter"][0, 0] > 0  # bigger third stage, heavier
+    assert np.isfinite(tot["c01_final_velocity", "coast2_time"][0, 0])
