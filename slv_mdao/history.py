@@ -202,6 +202,7 @@ class RunHistory:
         total = 0
         best_so_far = math.inf
         viol_so_far = math.inf
+        least: EvaluatedCase | None = None
         for gen in sorted(by_gen):
             cs = by_gen[gen]
             total += len(cs)
@@ -212,6 +213,10 @@ class RunHistory:
             if feas:
                 best_so_far = min(best_so_far, best)
             viol_so_far = min(viol_so_far, viol)
+            for c in cs:
+                if math.isfinite(c.violation) and (least is None or (c.violation, c.objective)
+                                                   < (least.violation, least.objective)):
+                    least = c
             rows.append({
                 "generation": gen,
                 "evaluations": total,
@@ -223,6 +228,7 @@ class RunHistory:
                 "mean_objective": float(np.mean(ok)) if ok else math.nan,
                 "min_violation": viol,
                 "min_violation_so_far": viol_so_far,
+                "least_infeasible_objective": least.objective if least else math.nan,
             })
         return rows
 

@@ -289,7 +289,7 @@ def write_report(run_dir: Path, svg: bool = False) -> Path:
         lines += ["", "## Constraints (paper Table 4)", "",
                   "g is the normalized constraint value (feasible when g <= 0); margin = -g.",
                   ""]
-        crow = [[pid, label, val, limit, f"{g:+.4f}", f"{-g + 0.0:+.4f}",
+        crow = [[pid, label, val, limit, f"{g:+.4g}", f"{-g + 0.0:+.4g}",
                  "ok" if g <= 0 else "**violated**"]
                 for pid, label, val, limit, g in constraint_rows(res, geo,
                                                                  run.case.constraints)]

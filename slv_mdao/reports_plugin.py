@@ -64,7 +64,7 @@ def launcher_report_html(prob: Any) -> str:
             "margins": plot_margins(res["constraints"])}
     rows = "\n".join(
         f"<tr><td>{pid}</td><td>{html.escape(label)}</td><td>{val}</td>"
-        f"<td>{html.escape(limit)}</td><td>{g:+.4f}</td>"
+        f"<td>{html.escape(limit)}</td><td>{g:+.4g}</td>"
         f"<td style='color:{'green' if g <= 0 else 'red'}'>{'ok' if g <= 0 else 'violated'}"
         f"</td></tr>"
         for pid, label, val, limit, g in constraint_rows(res, geo, case.constraints))

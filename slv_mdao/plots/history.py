@@ -17,7 +17,8 @@ def plot_convergence(run: RunHistory) -> Figure:
     """Best feasible objective and smallest violation per generation.
 
     Top: best feasible objective so far (line) and best of each generation's evaluations
-    (dots), with the generation's mean objective; bottom: smallest violation of each
+    (dots), with the generation's mean objective (without a feasible case: the objective of
+    the least infeasible case so far, dashed); bottom: smallest violation of each
     generation and so far (log scale; generations with a feasible case sit at 0 and are
     shown as zero-violation ticks at the bottom).
 
@@ -46,6 +47,9 @@ def plot_convergence(run: RunHistory) -> Figure:
             ax1.plot(gen, best, ".", color="tab:blue", ms=4,
                      label="best feasible of the generation")
         else:
+            least = np.array([r["least_infeasible_objective"] for r in rows])
+            ax1.plot(gen, least, color="tab:red", lw=2.0, ls="--",
+                     label="least infeasible design so far")
             ax1.text(0.5, 0.5, "no feasible design in this run", transform=ax1.transAxes,
                      ha="center", va="center", fontsize=12, color="tab:red")
         viol = np.array([r["min_violation"] for r in rows])

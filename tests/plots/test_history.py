@@ -21,6 +21,10 @@ def test_convergence_shows_the_generations(plot_run, tmp_path):
     has_feasible = any(r["n_feasible"] for r in rows)
     texts = [t.get_text() for t in ax1.texts]
     assert ("no feasible design in this run" in texts) == (not has_feasible)
+    if not has_feasible:
+        least = [ln for ln in ax1.get_lines() if "least infeasible" in ln.get_label()][0]
+        ga_least = min(plot_run.ga_cases(), key=lambda c: (c.violation, c.objective))
+        assert least.get_ydata()[-1] == ga_least.objective
     fig.savefig(tmp_path / "c.png", dpi=40)
 
 
