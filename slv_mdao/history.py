@@ -4,7 +4,8 @@ A run folder holds ``cases.sqlite`` (an OpenMDAO ``SqliteRecorder`` on the drive
 case by case), ``case.toml`` (a copy of the case file) and, once the run has finished,
 ``result.json``. :func:`load_run` reads all three; a run that was killed part-way has no
 ``result.json`` and its recorder simply ends early: :class:`RunHistory` then reports what it
-holds and infers the generation of each case from the case's ``[optimizer] pop_size``.
+holds and infers the generation of each case from a population size (``load_run(...,
+pop_size=N)``, else the case's ``[optimizer] pop_size``).
 
 Conventions
 -----------
