@@ -7,7 +7,9 @@ variables are optimized by a multi-start local method:
 1. starts: the case's initial design plus ``n_starts - 1`` points of a scrambled Latin
    hypercube over the variable bounds (seeded);
 2. from each start, SLSQP (``om.ScipyOptimizeDriver``) with central finite-difference
-   totals of the whole model (``approx_totals``), recorded by a ``SqliteRecorder``;
+   totals of the whole model (``approx_totals``), recorded by a ``RunRecorder``; a start
+   whose SLSQP stops short (line-search failure, or a violation above the tolerance) is
+   resumed once from where it stopped;
 3. the pair's optimum is the best feasible end point over the starts (feasible: every
    ``g <= feasibility_tol``).
 
@@ -19,6 +21,8 @@ process per core.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import time
@@ -70,6 +74,7 @@ def optimize_pair(case_path: str, motors: tuple[int, int], out_dir: str, seed: i
     import openmdao.api as om
 
     from slv_mdao.problem import build_problem, results_of
+    from slv_mdao.recorder import RunRecorder
 
     base = load_case(case_path).with_overrides(
         {"stage1_motor": str(motors[0]), "stage2_motor": str(motors[1])})
@@ -80,27 +85,35 @@ def optimize_pair(case_path: str, motors: tuple[int, int], out_dir: str, seed: i
     evaluations = 0
     t0 = time.perf_counter()
     for k, start in enumerate(_starts(base, n_starts, seed)):
-        case = base.with_overrides({n: repr(float(v)) for n, v in start.items()})
-        drv = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=maxiter, tol=1e-9, disp=False)
-        drv.recording_options["record_inputs"] = False
-        drv.add_recorder(om.SqliteRecorder(str(pair_dir / f"start{k}.sqlite")))
-        prob = build_problem(case, fixed_motors=True, driver=drv)
-        prob.model.approx_totals(method="fd", step=1e-6, form="central")
-        try:
-            prob.run_driver()
-        except Exception as exc:  # a start that fails is reported, never fatal
-            print(f"pair {motors} start {k}: {type(exc).__name__}: {exc}")
-        res = results_of(prob, case)
-        evaluations += prob.model.trajectory.iter_count  # model runs, fd totals included
-        prob.cleanup()
-        worst = max(res["constraints"].values())
-        res["max_violation"] = worst
-        res["start"] = k
-        if worst <= FEASIBILITY_TOL and math.isfinite(res["objective"]["value"]):
-            if best is None or res["objective"]["value"] < best["objective"]["value"]:
-                best = res
-        if least is None or worst < least["max_violation"]:
-            least = res
+        point = start
+        for attempt in range(2):  # a start that stops short is resumed once from its end
+            case = base.with_overrides({n: repr(float(v)) for n, v in point.items()})
+            drv = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=maxiter, tol=1e-8,
+                                         disp=False)
+            drv.recording_options["record_inputs"] = False
+            drv.add_recorder(RunRecorder(str(pair_dir / f"start{k}-{attempt}.sqlite")))
+            prob = build_problem(case, fixed_motors=True, driver=drv)
+            prob.model.approx_totals(method="fd", step=1e-6, form="central")
+            try:
+                with contextlib.redirect_stdout(io.StringIO()):
+                    failed = prob.run_driver().success is False
+            except Exception as exc:  # a start that fails is reported, never fatal
+                print(f"pair {motors} start {k}: {type(exc).__name__}: {exc}")
+                failed = True
+            res = results_of(prob, case)
+            evaluations += prob.model.trajectory.iter_count  # model runs, fd totals included
+            prob.cleanup()
+            worst = max(res["constraints"].values())
+            res["max_violation"] = worst
+            res["start"] = k
+            if worst <= FEASIBILITY_TOL and math.isfinite(res["objective"]["value"]):
+                if best is None or res["objective"]["value"] < best["objective"]["value"]:
+                    best = res
+            if least is None or worst < least["max_violation"]:
+                least = res
+            if not failed and worst <= FEASIBILITY_TOL:
+                break
+            point = {n: res["design"][n] for n in base.variables}
     chosen = best if best is not None else least
     cons = chosen["constraints"]
     active = sorted((k for k, v in cons.items() if v > -1e-4), key=lambda k: -cons[k])

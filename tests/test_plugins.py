@@ -11,6 +11,7 @@ from slv_mdao.objectives import registered_objectives
 from slv_mdao.problem import build_problem
 
 GROUPS = ("openmdao_component", "openmdao_group", "openmdao_driver", "openmdao_case_recorder",
+          "openmdao_report",
           "openmdao_command")
 
 

@@ -1,0 +1,40 @@
+"""The certificate: admissible pairs and per-pair optimization."""
+
+import json
+from pathlib import Path
+
+from slv_mdao.case import load_case
+from slv_mdao.enumerate import admissible_pairs, enumerate_pairs, format_certificate
+
+CASE = Path(__file__).resolve().parents[1] / "cases" / "paper_100kg_600km.toml"
+
+
+def test_admissible_pairs(paper_case):
+    ok, skipped = admissible_pairs(paper_case)
+    assert len(ok) + len(skipped) == 4 * 7
+    assert (12, 22) in ok and (11, 21) in ok
+    skipped_pairs = {tuple(s["motors"]) for s in skipped}
+    assert (12, 21) in skipped_pairs and (14, 22) in skipped_pairs
+    assert all("C8" in s["skipped"] or "C9" in s["skipped"] for s in skipped)
+    assert len(ok) == 21
+
+
+def test_two_pair_certificate(tmp_path):
+    text = CASE.read_text().replace("stage1_candidates = [11, 12, 13, 14]",
+                                    "stage1_candidates = [12]")
+    text = text.replace("stage2_candidates = [21, 22, 23, 24, 25, 26, 27]",
+                        "stage2_candidates = [21, 22]")
+    f = tmp_path / "small.toml"
+    f.write_text(text)
+    cert = enumerate_pairs(load_case(f), out_dir=tmp_path / "cert", seed=1, workers=1,
+                           n_starts=1, maxiter=200)
+    saved = json.loads((tmp_path / "cert" / "certificate.json").read_text())
+    assert [p["motors"] for p in saved["pairs"]] == [[12, 22]]
+    assert saved["skipped"][0]["motors"] == [12, 21]
+    entry = saved["pairs"][0]
+    assert entry["feasible"] and entry["max_violation"] <= 1e-6
+    # the paper's pair optimized from the paper's point: about the paper's gross mass
+    assert abs(entry["objective"] / 23530 - 1) < 0.01
+    assert saved["best"]["motors"] == [12, 22]
+    assert (tmp_path / "cert" / "pairs" / "12-22" / "start0-0.sqlite").exists()
+    assert "12+22" in format_certificate(cert)

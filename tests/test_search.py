@@ -1,0 +1,52 @@
+"""PairNichingGA: niching survival and the SLSQP polish inside the pymooDriver flow."""
+
+import numpy as np
+import openmdao.api as om
+from pymoo.core.individual import Individual
+from pymoo.core.population import Population
+
+from slv_mdao.optimize import optimize
+from slv_mdao.search import PairNicheSurvival, pair_of
+
+
+def make_pop(rows):
+    inds = []
+    for (m1, m2), f, cv in rows:
+        ind = Individual(X={"stage1_motor_index__0": m1, "stage2_motor_index__0": m2, "x__0": 0.5})
+        ind.set("F", np.array([f]))
+        ind.set("CV", np.array([cv]))
+        inds.append(ind)
+    return Population.create(*inds)
+
+
+def test_niches_keep_several_pairs():
+    # pair (0, 0) holds the six best designs; the stock survival would keep only it
+    rows = [((0, 0), 1.0 + 0.01 * i, 0.0) for i in range(6)]
+    rows += [((1, 2), 2.0 + 0.01 * i, 0.0) for i in range(3)]
+    rows += [((2, 1), 1.5, 0.3), ((2, 1), 1.2, 0.5)]
+    pop = make_pop(rows)
+    surv = PairNicheSurvival(max_share=0.34)
+    out = surv._do(None, pop, n_survive=6)
+    pairs = [pair_of(ind.X) for ind in out]
+    assert {(0, 0), (1, 2), (2, 1)} <= set(pairs)
+    assert pairs.count((0, 0)) == 2
+    # feasibility first: all feasible survivors come before the infeasible ones
+    cv = [ind.get("cv") for ind in out]
+    assert cv == sorted(cv)
+    assert out[0].F[0] == 1.0
+
+
+def test_fills_with_best_when_few_pairs():
+    pop = make_pop([((0, 0), 1.0 + i, 0.0) for i in range(8)])
+    out = PairNicheSurvival(max_share=0.25)._do(None, pop, n_survive=5)
+    assert [ind.F[0] for ind in out] == [1.0, 2.0, 3.0, 4.0, 5.0]
+
+
+def test_pair_niching_run_respects_budget_and_records_every_case(paper_case, tmp_path):
+    res = optimize(paper_case, pop_size=20, generations=100, seed=2, out_dir=tmp_path / "r",
+                   algorithm="PairNichingGA", progress=False)
+    assert res["evaluations"] <= 20 * 100 + 2  # + the initial and the final re-evaluation
+    cr = om.CaseReader(res["recorder"])
+    assert len(cr.list_cases("driver", out_stream=None)) == res["evaluations"]
+    assert res["best"] is not None, "the polish makes a feasible design within 2000 evaluations"
+    assert max(res["best"]["constraints"].values()) <= 0.0
