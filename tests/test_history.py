@@ -20,13 +20,9 @@ from slv_mdao.history import EvaluatedCase, load_run, model_at
 
 
 @pytest.fixture(scope="module")
-def finished_run(paper_case, tmp_path_factory):
+def finished_run(small_run_dir):
     """A small finished GA run: (run folder, result dict)."""
-    from slv_mdao.optimize import optimize
-
-    out = tmp_path_factory.mktemp("hist_run")
-    optimize(paper_case, pop_size=10, generations=3, out_dir=out, progress=False)
-    return out, json.loads((out / "result.json").read_text())
+    return small_run_dir, json.loads((small_run_dir / "result.json").read_text())
 
 
 def test_finished_run_cases_and_generations(finished_run, paper_case):
@@ -192,7 +188,8 @@ def test_killed_run(paper_case_path, tmp_path):
     assert not run.complete and len(run.cases) >= 35
     # the case file's pop_size (100) is not the command line's 10: the mapping says so
     assert "[optimizer] pop_size 100" in run.generation_source
-    assert {c.generation for c in run.ga_cases()} == {1}
+    n_ga = len(run.ga_cases())
+    assert {c.generation for c in run.ga_cases()} == set(range(1, (n_ga - 1) // 100 + 2))
     assert all(c.role in ("initial", "ga") for c in run.cases)
     assert "interrupted" in run.summary()
     run10 = load_run(snapshot, pop_size=10)

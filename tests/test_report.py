@@ -16,12 +16,10 @@ FIGURES = ("vehicle", "flight", "margins", "convergence", "motor_pairs", "design
 
 
 @pytest.fixture(scope="module")
-def report_run(paper_case, tmp_path_factory):
-    """A small finished GA run folder."""
-    from slv_mdao.optimize import optimize
-
-    out = tmp_path_factory.mktemp("report_run")
-    optimize(paper_case, pop_size=10, generations=3, out_dir=out, progress=False)
+def report_run(small_run_dir, tmp_path_factory):
+    """A copy of the shared small run folder (the report writes into it)."""
+    out = tmp_path_factory.mktemp("report_run") / "run"
+    shutil.copytree(small_run_dir, out)
     return out
 
 

@@ -4,14 +4,11 @@ import pytest
 
 
 @pytest.fixture(scope="session")
-def plot_run(paper_case, tmp_path_factory):
-    """A small finished run folder (10 x 3 GA) and its :class:`RunHistory`."""
+def plot_run(small_run_dir):
+    """The :class:`RunHistory` of the shared small run folder."""
     from slv_mdao.history import load_run
-    from slv_mdao.optimize import optimize
 
-    out = tmp_path_factory.mktemp("plot_run")
-    optimize(paper_case, pop_size=10, generations=3, out_dir=out, progress=False)
-    return load_run(out)
+    return load_run(small_run_dir)
 
 
 @pytest.fixture(scope="session")
