@@ -230,6 +230,14 @@ class PairPolishCallback(Callback):
             if polished is not None:
                 new.append(polished)
                 self.polished[pair] = float(polished.F[0]) if polished.CV[0] <= 0 else np.inf
+            stream = getattr(self.inner, "stream", None)
+            if stream is not None:
+                row = self.log[-1]
+                end = (f"F {row['end_F']:.5f} CV {row['end_CV']:.3g}" if row["end_F"] is not None
+                       else "no result")
+                print(f"  polish pair {pair} (candidate indices): F {row['start_F']:.5f} "
+                      f"CV {row['start_CV']:.3g} -> {end}, {row['evaluations']} evaluations",
+                      file=stream, flush=True)
         if new:  # replace the worst members (the population is sorted by survival)
             keep = len(pop) - len(new)
             algorithm.pop = Population.merge(pop[order[:keep]], Population.create(*new))
