@@ -14,7 +14,8 @@ sys.path.insert(0, str(Path(__file__).parent / "helpers"))
 
 
 def run(case, tmp_path, name, **kw):
-    args = dict(pop_size=12, generations=3, seed=7, out_dir=tmp_path / name, progress=False)
+    args = dict(pop_size=12, generations=3, seed=7, out_dir=tmp_path / name, progress=False,
+                algorithm="MixedVariableGA")
     args.update(kw)
     return optimize(case, **args)
 
