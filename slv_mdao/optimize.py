@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import openmdao.api as om
 from pymoo.core.callback import Callback
 
 from slv_mdao.case import Case

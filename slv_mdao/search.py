@@ -82,7 +82,7 @@ class PairNicheSurvival(Survival):
         return pop[survivors]
 
 
-class _Budget(Exception):
+class _BudgetSpentError(Exception):
     """Raised inside SLSQP's callbacks when the polish budget is spent."""
 
 
@@ -160,7 +160,7 @@ class PairPolishCallback(Callback):
             if key in cache and (not with_grad or cache[key][2] is not None):
                 return cache[key]
             if algorithm.evaluator.n_eval - n0 + (len(v) + 1 if with_grad else 1) > cap:
-                raise _Budget
+                raise _BudgetSpentError
             pts = [v]
             if with_grad:
                 for j in range(len(v)):
@@ -189,7 +189,7 @@ class PairPolishCallback(Callback):
                      constraints=[{"type": "ineq", "fun": lambda v: fg(v)[1],
                                    "jac": lambda v: fg(v, True)[2][1]}],
                      options={"maxiter": 200, "ftol": 1e-9})
-        except _Budget:
+        except _BudgetSpentError:
             pass
         return best["ind"]
 

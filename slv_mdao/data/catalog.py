@@ -193,5 +193,6 @@ def load_catalog(path: str | Path | None = None) -> MotorCatalog:
     try:
         text = p.read_text("utf-8")
     except OSError as exc:
-        raise InputError(str(p), "catalog.file", str(p), f"cannot be read ({exc.strerror})") from None
+        raise InputError(str(p), "catalog.file", str(p),
+                         f"cannot be read ({exc.strerror})") from None
     return parse_catalog(text, str(p))

@@ -24,8 +24,10 @@ class CostComp(om.ExplicitComponent):
     """
 
     def setup(self) -> None:
-        self.add_input("stage1_unit_cost", val=39.0, units="MUSD", desc="price of the stage-1 motor")
-        self.add_input("stage2_unit_cost", val=25.2, units="MUSD", desc="price of the stage-2 motor")
+        self.add_input("stage1_unit_cost", val=39.0, units="MUSD",
+                       desc="price of the stage-1 motor")
+        self.add_input("stage2_unit_cost", val=25.2, units="MUSD",
+                       desc="price of the stage-2 motor")
         self.add_input("stage3_mass", val=893.6, units="kg", desc="third-stage motor mass m_03")
         self.add_input("work_year_cost", val=0.35, units="MUSD", desc="cost of one work-year")
         self.add_input("dev_cer_coeff", val=16.3, units=None,

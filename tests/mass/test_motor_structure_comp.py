@@ -2,7 +2,6 @@
 
 import numpy as np
 import openmdao.api as om
-import pytest
 from openmdao.utils.assert_utils import assert_check_partials, assert_near_equal
 from scipy.integrate import quad
 
