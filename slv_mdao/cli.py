@@ -167,7 +167,8 @@ def cmd_enumerate(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from slv_mdao.report import write_report
 
-    path = write_report(Path(args.run_dir), svg=args.svg)
+    path = write_report(Path(args.run_dir), svg=args.svg,
+                        certificate=Path(args.certificate) if args.certificate else None)
     print(f"wrote {path}")
     return 0
 
@@ -219,6 +220,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="figures and report.md of a run folder")
     rp.add_argument("run_dir", help="run folder written by optimize")
     rp.add_argument("--svg", action="store_true", help="also write SVG figures")
+    rp.add_argument("--certificate", metavar="certificate.json",
+                    help="add the certificate of slv-mdao enumerate to the report")
     rp.set_defaults(func=cmd_report)
     return p
 

@@ -186,8 +186,21 @@ def enumerate_pairs(case: Case, out_dir: str | Path | None = None, seed: int = 1
         "evaluations": sum(e["evaluations"] for e in entries),
     }
     (out / "certificate.json").write_text(json.dumps(cert, indent=2))
+    write_certificate_report(cert, out)
     cert["out_dir"] = str(out)
     return cert
+
+
+def write_certificate_report(cert: dict[str, Any], out: Path) -> Path:
+    """``certificate.png`` and ``certificate.md`` beside ``certificate.json``."""
+    from slv_mdao.plots.certificate import certificate_markdown, plot_certificate
+
+    plot_certificate(cert).savefig(out / "certificate.png", dpi=110)
+    lines = ["# Certificate: the optimum of every motor pair", "",
+             "![certificate](certificate.png)", "", *certificate_markdown(cert), ""]
+    path = out / "certificate.md"
+    path.write_text("\n".join(lines))
+    return path
 
 
 def _optimize_pair_star(args):

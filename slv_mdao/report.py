@@ -17,11 +17,13 @@ in :mod:`slv_mdao.reports_plugin`.
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from typing import Any
 
 from slv_mdao.constraints.constraints_comp import CONSTRAINTS
+from slv_mdao.errors import InputError
 from slv_mdao.history import EvaluatedCase, RunHistory, load_run, model_at
 
 FIGURES_DIR = "figures"
@@ -211,7 +213,8 @@ def _stage3_table(run: RunHistory, res: dict[str, Any]) -> list[str]:
     return _table(header, rows)
 
 
-def write_report(run_dir: Path, svg: bool = False) -> Path:
+def write_report(run_dir: Path, svg: bool = False,
+                 certificate: Path | None = None) -> Path:
     """Write the figures and ``report.md`` of a run folder.
 
     Parameters
@@ -220,6 +223,10 @@ def write_report(run_dir: Path, svg: bool = False) -> Path:
         Folder written by ``slv-mdao optimize`` (finished or interrupted).
     svg : bool
         Also write every figure as SVG.
+    certificate : Path or None
+        A ``certificate.json`` of ``slv-mdao enumerate`` to add (table and bar chart, and
+        the run's gap to the certificate's best); default: ``run_dir/certificate.json``
+        if it exists.
 
     Returns
     -------
@@ -307,6 +314,26 @@ def write_report(run_dir: Path, svg: bool = False) -> Path:
               "![motor pairs](figures/motor_pairs.png)", "",
               "![design space](figures/design_space.png)", "",
               f"Every recorded case: `{CASES_CSV}`.", ""]
+    cert_path = Path(certificate) if certificate else run_dir / "certificate.json"
+    if cert_path.is_file():
+        from slv_mdao.plots.certificate import certificate_markdown, plot_certificate
+
+        try:
+            cert = json.loads(cert_path.read_text())
+            cert_fig = plot_certificate(cert)
+        except (ValueError, KeyError, TypeError) as exc:
+            raise InputError(str(cert_path), "certificate", str(cert_path),
+                             f"not a certificate.json ({exc})") from None
+        cert_fig.savefig(fig_dir / "certificate.png", dpi=110)
+        if svg:
+            cert_fig.savefig(fig_dir / "certificate.svg")
+        lines += ["## Certificate (slv-mdao enumerate)", "", f"From `{cert_path}`.", ""]
+        if cert.get("best") and best is not None and feasible:
+            gap = best.objective / cert["best"]["objective"] - 1.0
+            lines += [f"This run's best is {100 * gap:+.3f} % from the certificate's best "
+                      f"(motors {cert['best']['motors'][0]} + {cert['best']['motors'][1]}, "
+                      f"{cert['best']['objective']:,.2f}).", ""]
+        lines += ["![certificate](figures/certificate.png)", "", *certificate_markdown(cert), ""]
     path = run_dir / REPORT_FILE
     path.write_text("\n".join(lines))
     return path

@@ -1,0 +1,88 @@
+"""The certificate (``slv-mdao enumerate``): best objective of every motor pair, one bar each."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from slv_mdao.constraints.constraints_comp import CONSTRAINTS
+
+
+def plot_certificate(cert: dict[str, Any], paper_pair: tuple[int, int] | None = (12, 22),
+                     title: str | None = None) -> Figure:
+    """Bar chart of the per-pair optimum: feasible pairs by objective, infeasible ones greyed.
+
+    Parameters
+    ----------
+    cert : dict
+        The content of ``certificate.json``.
+    paper_pair : tuple or None
+        Motor pair to mark as the paper's choice.
+    title : str or None
+        Axes title.
+
+    Returns
+    -------
+    Figure
+        One axes, one horizontal bar per optimized pair (best at the top); infeasible pairs
+        carry their most violated constraint, skipped pairs (C8/C9) are listed below.
+    """
+    pairs = cert["pairs"]
+    feas = [e for e in pairs if e["feasible"]]
+    infeas = [e for e in pairs if not e["feasible"]]
+    rows = sorted(feas, key=lambda e: e["objective"]) + infeas
+    fig = Figure(figsize=(9.0, 0.34 * len(rows) + 2.2), layout="constrained")
+    ax = fig.add_subplot()
+    y = np.arange(len(rows))[::-1]
+    xmax = max((e["gross_mass_kg"] for e in rows), default=1.0)
+    best = cert.get("best")
+    for yi, e in zip(y, rows, strict=True):
+        label_pair = tuple(e["motors"])
+        if e["feasible"]:
+            color = "tab:green" if best and label_pair == tuple(best["motors"]) else "tab:blue"
+            ax.barh(yi, e["objective"], color=color, height=0.7)
+            ax.text(e["objective"], yi, f"  {e['objective']:,.1f}", va="center", fontsize=8)
+        else:
+            ax.barh(yi, e["gross_mass_kg"], color="0.8", height=0.7, hatch="//",
+                    edgecolor="0.6")
+            cid = CONSTRAINTS.get(e["most_violated"], ("?",))[0]
+            ax.text(e["gross_mass_kg"], yi, f"  infeasible: {cid} g = {e['max_violation']:+.3g}",
+                    va="center", fontsize=8, color="0.3")
+    labels = [f"{e['motors'][0]} + {e['motors'][1]}"
+              + ("  (paper)" if paper_pair and tuple(e["motors"]) == tuple(paper_pair) else "")
+              for e in rows]
+    ax.set_yticks(y, labels)
+    ax.set_xlim(0, xmax * 1.45)
+    name = cert.get("objective") or "objective"
+    ax.set_xlabel(f"{name} at the pair's optimum (infeasible pairs: gross mass of the least "
+                  "infeasible design)")
+    skipped = ", ".join(f"{s['motors'][0]}+{s['motors'][1]}" for s in cert.get("skipped", []))
+    if skipped:
+        ax.text(0.99, 0.01, f"skipped (C8/C9 fail for any design): {skipped}",
+                transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="0.3")
+    ax.grid(True, axis="x", alpha=0.3)
+    default = (f"certificate: best {best['motors'][0]} + {best['motors'][1]}, "
+               f"{best['objective']:,.1f}" if best else "certificate: no feasible pair")
+    ax.set_title(title or default)
+    return fig
+
+
+def certificate_markdown(cert: dict[str, Any]) -> list[str]:
+    """Markdown lines: the certificate table, sorted by objective."""
+    lines = [f"Method: {cert['method']}, {cert['starts_per_pair']} starts per pair, seed "
+             f"{cert['seed']}; {cert['evaluations']:,} model evaluations in "
+             f"{cert['wall_time_s']:.0f} s. Feasible: every g <= {cert['feasibility_tol']:g}.",
+             "", "| motors | feasible | objective | gross mass (kg) | binding or most violated |",
+             "|---|---|---|---|---|"]
+    for e in cert["pairs"]:
+        why = (", ".join(CONSTRAINTS[k][0] for k in e["active_constraints"])
+               if e["feasible"] else
+               f"{CONSTRAINTS[e['most_violated']][0]} (g = {e['max_violation']:+.3g})")
+        obj = f"{e['objective']:,.2f}" if e["feasible"] else "-"
+        lines.append(f"| {e['motors'][0]} + {e['motors'][1]} | {'yes' if e['feasible'] else 'no'}"
+                     f" | {obj} | {e['gross_mass_kg']:,.1f} | {why} |")
+    for s in cert.get("skipped", []):
+        lines.append(f"| {s['motors'][0]} + {s['motors'][1]} | skipped | - | - | {s['skipped']} |")
+    return lines
