@@ -86,3 +86,20 @@ def test_total_derivatives_of_the_model_by_fd(paper_case):
                               wrt=["motor_diameter", "coast2_time"])
     assert tot["gross_mass", "motor_diameter"][0, 0] > 0  # bigger third stage, heavier
     assert np.isfinite(tot["c01_final_velocity", "coast2_time"][0, 0])
+
+
+def test_paper_vehicle_aero_tables(paper_eval):
+    """Issue 3's done-criteria on the paper's own vehicle, as the MDF model builds it."""
+    prob, _ = paper_eval
+    mach = prob.model.aero.options["mach"]
+    alpha = prob.model.aero.options["alpha_deg"]
+    cd, cl = prob.get_val("CD"), prob.get_val("CL")
+    assert np.all(np.isfinite(cd)) and np.all(np.isfinite(cl)) and np.all(cd > 0)
+    i0 = int(np.argmin(abs(alpha)))
+    for config in (0, 1):  # the stacks that fly through the transonic range
+        for power in (0, 1):
+            c = cd[config, power, :, i0]
+            assert 1.0 <= mach[np.argmax(c)] <= 1.3
+            # smooth: no jump between neighbouring Mach points larger than 15 % of the peak
+            assert np.max(np.abs(np.diff(c))) < 0.15 * c.max()
+    assert np.all(cl[:, :, alpha < 0] < 0)
