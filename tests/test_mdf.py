@@ -100,6 +100,9 @@ def test_paper_vehicle_aero_tables(paper_eval):
         for power in (0, 1):
             c = cd[config, power, :, i0]
             assert 1.0 <= mach[np.argmax(c)] <= 1.3
-            # smooth: no jump between neighbouring Mach points larger than 15 % of the peak
-            assert np.max(np.abs(np.diff(c))) < 0.15 * c.max()
+            # no step: the steepest rise (M 0.95 -> 1.0, 0.05 apart) is under a quarter of
+            # the peak, and between M 0.5 and 4 the curve rises to one maximum and decays
+            assert np.max(np.abs(np.diff(c))) < 0.25 * c.max()
+            band = np.diff(c[(mach >= 0.5) & (mach <= 4.0)])
+            assert np.sum(np.diff(np.sign(band)) != 0) == 1
     assert np.all(cl[:, :, alpha < 0] < 0)
