@@ -47,6 +47,7 @@ class RobustPymooDriver(om.pymooDriver):
         super().__init__(**kwargs)
         self.failure_counts = {"analysis_error": 0, "other_exception": 0, "non_finite": 0}
         self._eval_meta = {"success": 1, "msg": ""}
+        self._response_cache: dict = {}
 
     def _declare_options(self):
         super()._declare_options()
@@ -63,10 +64,14 @@ class RobustPymooDriver(om.pymooDriver):
     def run(self):
         """Run the optimization; failed evaluations count as infeasible, never abort."""
         self.failure_counts = {"analysis_error": 0, "other_exception": 0, "non_finite": 0}
-        return super().run()
+        try:
+            return super().run()
+        finally:  # values read after the run come from the model, never from a stale cache
+            self._response_cache = {}
 
     def _run_solve_nonlinear(self):
         self._eval_meta = {"success": 1, "msg": ""}
+        self._response_cache = {}
         try:
             super()._run_solve_nonlinear()
         except om.AnalysisError:
@@ -81,8 +86,11 @@ class RobustPymooDriver(om.pymooDriver):
             self._eval_meta = {"success": 0, "msg": traceback.format_exc(limit=6)}
             self._problem().model._clear_iprint()
             return
-        vals = list(super().get_objective_values().values())
-        vals += list(super().get_constraint_values().values())
+        # pymoo reads exactly these two dicts next: compute them once, check, and serve them
+        objs = super().get_objective_values()
+        cons = super().get_constraint_values()
+        self._response_cache = {"obj": objs, "con": cons}
+        vals = list(objs.values()) + list(cons.values())
         if not all(np.all(np.isfinite(v)) for v in vals):
             self.failure_counts["non_finite"] += 1
             self._eval_meta = {"success": 0, "msg": "non-finite objective or constraint"}
@@ -94,7 +102,9 @@ class RobustPymooDriver(om.pymooDriver):
 
     def get_objective_values(self, driver_scaling=True):
         """Objective values; the failure penalty after a failed evaluation."""
-        vals = super().get_objective_values(driver_scaling=driver_scaling)
+        cached = self._response_cache.get("obj") if driver_scaling else None
+        vals = cached if cached is not None else super().get_objective_values(
+            driver_scaling=driver_scaling)
         if self.last_evaluation_failed:
             return {k: np.full_like(np.asarray(v, dtype=float), self.options["failure_objective"])
                     for k, v in vals.items()}
@@ -103,8 +113,10 @@ class RobustPymooDriver(om.pymooDriver):
     def get_constraint_values(self, ctype="all", lintype="all", driver_scaling=True,
                               viol=False):
         """Constraint values; after a failed evaluation, beyond every bound by the penalty."""
-        vals = super().get_constraint_values(ctype=ctype, lintype=lintype,
-                                             driver_scaling=driver_scaling, viol=viol)
+        default = ctype == "all" and lintype == "all" and driver_scaling and not viol
+        cached = self._response_cache.get("con") if default else None
+        vals = cached if cached is not None else super().get_constraint_values(
+            ctype=ctype, lintype=lintype, driver_scaling=driver_scaling, viol=viol)
         if not self.last_evaluation_failed:
             return vals
         out = {}
