@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-import openmdao.api as om
+
+from slv_mdao.function_comp import FunctionComp
 
 
 def smooth_max(a, b, width):
@@ -165,7 +166,7 @@ OUTPUTS = {
 }
 
 
-class MotorStructureComp(om.ExplicitComponent):
+class MotorStructureComp(FunctionComp):
     """Third-stage motor structural mass: case, domes, skirts, insulation, nozzle, igniter.
 
     The paper only cites He (2004b) for this model; it is rebuilt here from first principles
@@ -177,14 +178,6 @@ class MotorStructureComp(om.ExplicitComponent):
     Partials by complex step (``method='cs'``).
     """
 
-    def setup(self) -> None:
-        for name, (val, units, desc) in INPUTS.items():
-            self.add_input(name, val=val, units=units, desc=desc)
-        for name, (units, desc) in OUTPUTS.items():
-            self.add_output(name, val=1.0, units=units, desc=desc)
-        self.declare_partials("*", "*", method="cs")
-
-    def compute(self, inputs, outputs):
-        res = motor_structure(*(inputs[name] for name in INPUTS))
-        for name in OUTPUTS:
-            outputs[name] = res[name]
+    INPUTS = INPUTS
+    OUTPUTS = OUTPUTS
+    function = staticmethod(motor_structure)

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-import openmdao.api as om
+
+from slv_mdao.function_comp import FunctionComp
 
 G0 = 9.80665  # m/s**2, standard gravity (only for reporting Isp in seconds)
 
@@ -136,7 +137,7 @@ OUTPUTS = {
 }
 
 
-class SolidMotorComp(om.ExplicitComponent):
+class SolidMotorComp(FunctionComp):
     """Third-stage solid motor: grain, ballistics and nozzle from the design variables.
 
     Equations, assumptions and sources in :func:`solid_motor` and ``docs/propulsion.md``
@@ -144,14 +145,6 @@ class SolidMotorComp(om.ExplicitComponent):
     Partials by complex step (``method='cs'``): the model is a short closed-form chain.
     """
 
-    def setup(self) -> None:
-        for name, (val, units, desc) in INPUTS.items():
-            self.add_input(name, val=val, units=units, desc=desc)
-        for name, (units, desc) in OUTPUTS.items():
-            self.add_output(name, val=1.0, units=units, desc=desc)
-        self.declare_partials("*", "*", method="cs")
-
-    def compute(self, inputs, outputs):
-        res = solid_motor(*(inputs[name] for name in INPUTS))
-        for name in OUTPUTS:
-            outputs[name] = res[name]
+    INPUTS = INPUTS
+    OUTPUTS = OUTPUTS
+    function = staticmethod(solid_motor)

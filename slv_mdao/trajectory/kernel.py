@@ -387,10 +387,7 @@ def simulate_kernel(
     trans_alpha = 0.0
     po_mach = 0.0
 
-    k1 = np.empty(5)
-    k2 = np.empty(5)
-    k3 = np.empty(5)
-    k4 = np.empty(5)
+    K = np.empty((4, 5))  # RK4 stage derivatives
     xs = np.empty(5)
     row = 0
     crashed = False
@@ -446,7 +443,7 @@ def simulate_kernel(
                 atm_model,
                 grav_model,
                 aero_on,
-                k1,
+                K[0],
             )
             # --- node bookkeeping ------------------------------------------------------
             if ph == 6 and k == 0:
@@ -498,88 +495,17 @@ def simulate_kernel(
                 if ph == 1:
                     po_mach = mach
                 break
-            # --- RK4 step --------------------------------------------------------------
-            for j in range(5):
-                xs[j] = x[j] + 0.5 * dt * k1[j]
-            _evaluate(
-                t + 0.5 * dt,
-                xs,
-                tvac,
-                ae,
-                md,
-                amode,
-                hold,
-                config,
-                power,
-                tv,
-                tm,
-                alpha_max,
-                a_m,
-                mach_grid,
-                alpha_grid,
-                cd,
-                cl,
-                sref,
-                atm_model,
-                grav_model,
-                aero_on,
-                k2,
-            )
-            for j in range(5):
-                xs[j] = x[j] + 0.5 * dt * k2[j]
-            _evaluate(
-                t + 0.5 * dt,
-                xs,
-                tvac,
-                ae,
-                md,
-                amode,
-                hold,
-                config,
-                power,
-                tv,
-                tm,
-                alpha_max,
-                a_m,
-                mach_grid,
-                alpha_grid,
-                cd,
-                cl,
-                sref,
-                atm_model,
-                grav_model,
-                aero_on,
-                k3,
-            )
-            for j in range(5):
-                xs[j] = x[j] + dt * k3[j]
-            _evaluate(
-                t + dt,
-                xs,
-                tvac,
-                ae,
-                md,
-                amode,
-                hold,
-                config,
-                power,
-                tv,
-                tm,
-                alpha_max,
-                a_m,
-                mach_grid,
-                alpha_grid,
-                cd,
-                cl,
-                sref,
-                atm_model,
-                grav_model,
-                aero_on,
-                k4,
-            )
+            # --- RK4 step: stages 2 to 4 (stage 1 is the node evaluation above) --------
+            for stage in range(1, 4):
+                c = 1.0 if stage == 3 else 0.5
+                for j in range(5):
+                    xs[j] = x[j] + c * dt * K[stage - 1, j]
+                _evaluate(t + c * dt, xs, tvac, ae, md, amode, hold, config, power, tv, tm,
+                          alpha_max, a_m, mach_grid, alpha_grid, cd, cl, sref, atm_model,
+                          grav_model, aero_on, K[stage])
             if not crashed:
                 for j in range(5):
-                    x[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+                    x[j] += dt / 6.0 * (K[0, j] + 2.0 * K[1, j] + 2.0 * K[2, j] + K[3, j])
             t += dt
 
     out = np.empty(13)
