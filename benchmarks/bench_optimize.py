@@ -50,29 +50,36 @@ def main() -> None:
         prob.run_model()
 
     t_model = median_ms(model, a.repeat)
-    print(f"run_model (whole MDF model)      : {t_model:7.3f} ms median")
-    for name in ("stage1", "stage3", "structure", "mass", "geometry", "aero", "trajectory",
-                 "constraints", "cost", "schedule"):
+    print(f"prob.run_model (whole MDF model)  : {t_model:7.3f} ms median")
+    t_comps = 0.0
+    for name in ("stage1", "stage2", "stage3", "structure", "mass", "geometry", "aero",
+                 "trajectory", "constraints", "cost", "schedule"):
         comp = getattr(prob.model, name)
-        print(f"  {name:<30} : {median_ms(comp._solve_nonlinear, a.repeat):7.3f} ms")
+        t = median_ms(comp._solve_nonlinear, a.repeat)
+        t_comps += t
+        print(f"  {name:<31} : {t:7.3f} ms")
+    print(f"  sum of the disciplines (model)  : {t_comps:7.3f} ms")
+    from slv_mdao.optimize import make_driver
+    from slv_mdao.recorder import RunRecorder
+
+    per = {}
     with tempfile.TemporaryDirectory() as d:
-        for label, rec in (("driver loop, no recorder", False), ("driver loop + SqliteRecorder",
-                                                                  True)):
-            from slv_mdao.optimize import make_driver
-
-            drv = make_driver(case, 50, 10, 1, "MixedVariableGA")
+        for label, rec in (("no recorder", False), ("RunRecorder", True)):
+            drv = make_driver(case, 50, 20, 1, "MixedVariableGA")
             if rec:
-                import openmdao.api as om
-
-                drv.add_recorder(om.SqliteRecorder(str(Path(d) / "b.sqlite")))
+                drv.add_recorder(RunRecorder(str(Path(d) / "b.sqlite")))
             p = build_problem(case, driver=drv)
+            p.final_setup()
             t0 = time.perf_counter()
             p.run_driver()
-            per = 1e3 * (time.perf_counter() - t0) / drv.iter_count
+            per[label] = 1e3 * (time.perf_counter() - t0) / drv.iter_count
             p.cleanup()
-            print(f"{label:<33}: {per:7.3f} ms per evaluation "
-                  f"(framework+recording share {100 * (1 - t_model / per):.0f} %)")
-        if not a.quick:
+            print(f"driver loop, {label:<20} : {per[label]:7.3f} ms per evaluation")
+    print(f"split per evaluation: model {t_comps:.2f} ms, framework (OpenMDAO + pymoo) "
+          f"{per['no recorder'] - t_comps:.2f} ms, recording "
+          f"{per['RunRecorder'] - per['no recorder']:.2f} ms")
+    if not a.quick:
+        with tempfile.TemporaryDirectory() as d:
             res = optimize(case, pop_size=100, generations=200, seed=1,
                            out_dir=Path(d) / "paper", progress=False)
             print(f"paper-size run 100 x 200          : {res['wall_time_s']:7.1f} s, "
