@@ -240,5 +240,5 @@ def format_summary(result: dict[str, Any], case: Case) -> str:
                  f"{paper.get('stage3_total_mass', float('nan')):12.1f}")
     tight = sorted(best["constraints"].items(), key=lambda kv: -kv[1])[:4]
     lines.append("tightest constraints (margin): "
-                 + ", ".join(f"{k} {-v:+.3f}" for k, v in tight))
+                 + ", ".join(f"{k} {-v + 0.0:+.3f}" for k, v in tight))
     return "\n".join(lines)

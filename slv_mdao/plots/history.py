@@ -105,10 +105,10 @@ def plot_motor_pairs(run: RunHistory) -> Figure:
     ax = fig.add_subplot()
     im = ax.imshow(np.log10(counts + 1.0), cmap="Blues", aspect="auto", origin="lower")
     fig.colorbar(im, ax=ax, label="log10(evaluations + 1)")
-    top = counts.max() if counts.size else 0.0
     for i in range(len(ids1)):
         for j in range(len(ids2)):
-            dark = counts[i, j] > 0 and np.log10(counts[i, j] + 1) > 0.6 * np.log10(top + 1)
+            # white text only on the dark half of the colour scale as drawn
+            dark = counts[i, j] > 0 and float(im.norm(np.log10(counts[i, j] + 1.0))) > 0.55
             ax.text(j, i, f"{int(counts[i, j])}\n({int(feas[i, j])} feas.)", ha="center",
                     va="center", fontsize=8, color="white" if dark else "k")
     best, _ = run.best()
