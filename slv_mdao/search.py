@@ -123,6 +123,15 @@ class PairPolishCallback(Callback):
         self.polished: dict[tuple[int, int], float] = {}
 
     # -- helpers --------------------------------------------------------------------------
+    def _cap(self, algorithm) -> int:
+        """Evaluations one polish may spend: ``max_evals``, at most 6 % of the budget, and
+        never past the budget (keeping one generation's worth for the GA)."""
+        cap = self.max_evals
+        if self.budget is not None:
+            cap = min(cap, int(0.06 * self.budget),
+                      self.budget - algorithm.evaluator.n_eval - len(algorithm.pop))
+        return cap
+
     def _evaluate(self, algorithm, X: list[dict]):
         pop = Population.create(*[Individual(X=x) for x in X])
         algorithm.evaluator.eval(algorithm.problem, pop, algorithm=algorithm)
@@ -138,9 +147,7 @@ class PairPolishCallback(Callback):
         fixed = {k: ind.X[k] for k in MOTOR_KEYS}
         x0 = np.array([ind.X[k] for k in names], dtype=float)
         n0 = algorithm.evaluator.n_eval
-        cap = self.max_evals
-        if self.budget is not None:
-            cap = min(cap, self.budget - n0 - len(algorithm.pop))
+        cap = self._cap(algorithm)
         cache: dict[bytes, tuple] = {}
         best = {"ind": None}
 
@@ -220,6 +227,8 @@ class PairPolishCallback(Callback):
                 break
         new = []
         for pair, i in leaders.items():
+            if self._cap(algorithm) < 3 * (len(algorithm.problem.vars) - 1):
+                break  # not enough budget left for a few SLSQP iterations
             n0 = algorithm.evaluator.n_eval
             polished = self._polish(algorithm, pop[i])
             self.log.append({"generation": int(algorithm.n_gen), "pair": pair,
