@@ -47,17 +47,25 @@ class PairNicheSurvival(Survival):
     max_share : float
         Largest fraction of the surviving population one motor pair may hold while other
         pairs still have candidates.
+    catalog_rows : tuple of int
+        Rows of G that depend on the motor pair only (C8, C9). A pair that violates them is
+        infeasible for every continuous design: it gets no niche and only fills places
+        left over.
     """
 
-    def __init__(self, max_share: float = 0.3) -> None:
+    def __init__(self, max_share: float = 0.3, catalog_rows=(7, 8)) -> None:
         super().__init__(filter_infeasible=False)
         self.max_share = max_share
+        self.catalog_rows = list(catalog_rows)
 
     def _do(self, problem, pop, n_survive=None, **kwargs):
-        F, cv = pop.get("F", "cv")
+        F, cv, G = pop.get("F", "cv", "G")
         order = np.lexsort([F[:, 0], cv])  # global feasibility-first ranking
         niches: dict[tuple[int, int], list[int]] = {}
         for i in order:
+            if G.ndim == 2 and G.shape[1] > max(self.catalog_rows, default=-1) and \
+                    np.any(G[i, self.catalog_rows] > 0):
+                continue  # a pair that no continuous design can make feasible
             niches.setdefault(pair_of(pop[i].X), []).append(int(i))
         cap = max(1, int(self.max_share * n_survive))
         chosen: list[int] = []

@@ -50,3 +50,16 @@ def test_pair_niching_run_respects_budget_and_records_every_case(paper_case, tmp
     assert len(cr.list_cases("driver", out_stream=None)) == res["evaluations"]
     assert res["best"] is not None, "the polish makes a feasible design within 2000 evaluations"
     assert max(res["best"]["constraints"].values()) <= 0.0
+
+
+def test_catalog_infeasible_pairs_get_no_niche():
+    """A pair violating C8/C9 (rows 7, 8 of G) only fills places left over."""
+    rows = [((0, 0), 1.0 + 0.01 * i, 0.0) for i in range(4)] + [((3, 6), 0.5, 2.0)] * 3
+    pop = make_pop(rows)
+    for k, ind in enumerate(pop):
+        g = np.zeros(14)
+        if k >= 4:
+            g[7] = 0.4  # D2 > D1
+        ind.set("G", g)
+    out = PairNicheSurvival(max_share=0.5)._do(None, pop, n_survive=4)
+    assert [pair_of(ind.X) for ind in out] == [(0, 0)] * 4
