@@ -18,3 +18,15 @@ def test_cer_hand_calculation():
     assert_near_equal(p.get_val("total_cost"), 39.0 + 25.2 + dev + prod, 1e-12)
     data = p.check_partials(method="fd", form="central", out_stream=None)
     assert_check_partials(data, atol=1e-5, rtol=1e-5)
+
+
+def test_payload_ratio_plugin_partials():
+    from slv_mdao.objectives.payload_ratio_comp import GrossMassPerPayloadComp
+
+    p = om.Problem(reports=False)
+    p.model.add_subsystem("r", GrossMassPerPayloadComp())
+    p.setup(force_alloc_complex=True)
+    p.run_model()
+    assert_near_equal(p.get_val("r.objective"), 200.0, 1e-12)
+    data = p.check_partials(method="cs", out_stream=None)
+    assert_check_partials(data, atol=1e-12, rtol=1e-12)
