@@ -63,3 +63,10 @@ def test_catalog_infeasible_pairs_get_no_niche():
         ind.set("G", g)
     out = PairNicheSurvival(max_share=0.5)._do(None, pop, n_survive=4)
     assert [pair_of(ind.X) for ind in out] == [(0, 0)] * 4
+
+
+def test_pair_niching_same_seed_same_result(paper_case, tmp_path):
+    runs = [optimize(paper_case, pop_size=12, generations=30, seed=5, out_dir=tmp_path / k,
+                     algorithm="PairNichingGA", progress=False) for k in ("a", "b")]
+    assert runs[0]["final_point"]["design"] == runs[1]["final_point"]["design"]
+    assert runs[0]["evaluations"] == runs[1]["evaluations"]
