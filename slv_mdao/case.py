@@ -133,6 +133,8 @@ class Case:
     parameters: dict[str, float]
     optimizer: OptimizerSettings
     paper_reference: dict[str, Any] = field(default_factory=dict)
+    #: parameter names set with ``--set`` (their errors name the command line)
+    cli_parameters: frozenset[str] = frozenset()
 
     @property
     def upper_mass(self) -> float:
@@ -149,10 +151,16 @@ class Case:
         return ids.index(motor_id)
 
     def with_overrides(self, overrides: dict[str, str]) -> Case:
-        """A copy with initial values overridden (``--set NAME=VALUE``), validated."""
+        """A copy with initial values overridden (``--set NAME=VALUE``), validated.
+
+        ``NAME`` is a design variable (within its bounds), ``stage1_motor``/``stage2_motor``
+        (a candidate's catalog id) or any parameter of the model (a free input such as
+        ``safety_factor``; unknown names are reported when the problem is built).
+        """
         variables = dict(self.variables)
         motors = dict(self.initial_motors)
         params = dict(self.parameters)
+        cli_params = set(self.cli_parameters)
         for name, text in overrides.items():
             fld = f"--set {name}"
             if name in MOTOR_VARIABLES:
@@ -176,13 +184,13 @@ class Case:
                     raise InputError("command line", fld, text,
                                      f"outside the bounds [{v.lower}, {v.upper}]")
                 variables[name] = replace(v, initial=val)
-            elif name in params:
+            else:  # a parameter: any free input of the model, checked by build_problem
+                if val < 0.0:
+                    raise InputError("command line", fld, text, "must be >= 0")
                 params[name] = val
-            else:
-                raise InputError("command line", fld, text,
-                                 "unknown name; expected a design variable, stage1_motor, "
-                                 "stage2_motor or a parameter of the case")
-        return replace(self, variables=variables, initial_motors=motors, parameters=params)
+                cli_params.add(name)
+        return replace(self, variables=variables, initial_motors=motors, parameters=params,
+                       cli_parameters=frozenset(cli_params))
 
 
 # ----------------------------------------------------------------------------- validation

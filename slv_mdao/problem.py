@@ -95,6 +95,10 @@ def build_problem(case: Case, objective: str | None = None, driver: om.Driver | 
             reason = ("is computed by the model or is a design variable, not a parameter"
                       if key in _all_promoted(prob) or key in CONTINUOUS_VARIABLES
                       else "unknown parameter (not an input of the model)")
+            if key in case.cli_parameters:
+                raise InputError("command line", f"--set {key}", case.parameters[key],
+                                 reason + "; expected a design variable, stage1_motor, "
+                                 "stage2_motor or a free input of the model")
             raise InputError(case.source, f"parameters.{key}", case.parameters[key], reason)
     for key, val in case_input_values(case).items():
         prob.set_val(key, val)

@@ -76,3 +76,11 @@ def test_aero(paper_case_path, tmp_path, capsys):
     assert png.stat().st_size > 5_000
     out = capsys.readouterr().out
     assert "configuration 0: full_stack" in out and "CD0 off" in out
+
+
+def test_set_any_free_parameter(paper_case_path, capsys):
+    assert main(["evaluate", str(paper_case_path), "--json", "--set", "safety_factor=1.5"]) == 0
+    heavier = json.loads(capsys.readouterr().out)["stage3"]["structural_mass_kg"]
+    assert main(["evaluate", str(paper_case_path), "--json"]) == 0
+    base = json.loads(capsys.readouterr().out)["stage3"]["structural_mass_kg"]
+    assert heavier > base * 1.1  # case and domes scale with the safety factor
