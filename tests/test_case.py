@@ -110,3 +110,11 @@ def test_cli_bad_case_exit_2_no_traceback(tmp_path):
     assert "Traceback" not in r.stderr
     assert "design.stage1_motor" in r.stderr and "99" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_every_shipped_case_loads():
+    from slv_mdao.problem import build_problem
+
+    for f in sorted(PAPER_CASE.parent.glob("*.toml")):
+        case = load_case(f)
+        build_problem(case)  # parameters are checked against the model too
