@@ -79,6 +79,7 @@ MODEL_OPTIONS: dict[str, tuple | None] = {
     "kick_steering": ("level", "zero_alpha"),
     "fairing_jettison": ("stage1_separation", "stage2_separation", "stage3_ignition"),
     "case_material": None,  # checked against materials.toml
+    "propellant": None,  # checked against propellants.toml
 }
 MODEL_DEFAULTS = {
     "atmosphere": "us1976",
@@ -87,6 +88,7 @@ MODEL_DEFAULTS = {
     "kick_steering": "level",
     "fairing_jettison": "stage2_separation",
     "case_material": "D6AC",
+    "propellant": "paper_composite",
 }
 
 BUILTIN_OBJECTIVES = ("gross_mass", "cost", "development_time")
@@ -396,6 +398,11 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
     if model["case_material"] not in load_materials()["case"]:
         raise InputError(source, "model.case_material", model["case_material"],
                          f"unknown; materials.toml has {sorted(load_materials()['case'])}")
+    from slv_mdao.data.materials import load_propellants
+
+    if model["propellant"] not in load_propellants():
+        raise InputError(source, "model.propellant", model["propellant"],
+                         f"unknown; propellants.toml has {sorted(load_propellants())}")
     model_r.finish()
 
     par_r = _Reader(source, top.get("parameters", {}), "parameters")

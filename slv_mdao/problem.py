@@ -10,7 +10,7 @@ import openmdao.api as om
 
 from slv_mdao.case import CONTINUOUS_VARIABLES, Case
 from slv_mdao.constraints.constraints_comp import CASE_LIMIT_INPUTS, CONSTRAINTS
-from slv_mdao.data.materials import load_materials
+from slv_mdao.data.materials import load_materials, load_propellants
 from slv_mdao.errors import InputError
 from slv_mdao.mdf import LaunchVehicleMDF
 from slv_mdao.objectives import BUILTIN_OBJECTIVE_OUTPUTS
@@ -29,6 +29,7 @@ def objective_output(case: Case, objective: str | None = None) -> str:
 def case_input_values(case: Case) -> dict[str, float]:
     """Values of the model's parameters from the case: mission, limits, material, parameters."""
     mat = load_materials()["case"][case.model["case_material"]]
+    prop = load_propellants()[case.model["propellant"]]
     values: dict[str, float] = {
         "payload_mass": case.mission["payload_mass"],
         "instrument_module_mass": case.mission["instrument_module_mass"],
@@ -36,6 +37,9 @@ def case_input_values(case: Case) -> dict[str, float]:
         "fairing_mass": case.mission["fairing_mass"],
         "case_strength": mat["ultimate_strength"],
         "case_density": mat["density"],
+        "gas_constant": prop["gas_constant"],
+        "chamber_temperature": prop["chamber_temperature"],
+        "specific_heat_ratio": prop["specific_heat_ratio"],
     }
     for key, val in case.constraints.items():
         values[CASE_LIMIT_INPUTS.get(key, key)] = val

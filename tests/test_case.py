@@ -51,7 +51,9 @@ BAD = [
     ("aerodynamics = true", 'aerodynamics = "yes"', "model.aerodynamics", "true or false"),
     ("pop_size = 100", "pop_size = 1", "optimizer.pop_size", ">= 2"),
     ('name = "gross_mass"', 'name = "beauty"', "objective.name", "expected one of"),
-    ("gas_constant = 296.0", "gas_constant = -296.0", "parameters.gas_constant", "not physical"),
+    ("max_pressure_factor = 1.1", "max_pressure_factor = -1.1", "parameters.max_pressure_factor",
+     "not physical"),
+    ('propellant = "paper_composite"', 'propellant = "napalm"', "model.propellant", "unknown"),
     ("[mission]", "[mision]", "mision", "unknown key"),
 ]
 
@@ -92,12 +94,12 @@ def test_relative_user_catalog(tmp_path):
 def test_unknown_parameter_named_at_build(tmp_path):
     from slv_mdao.problem import build_problem
 
-    case = load_case(write(tmp_path, TEXT.replace("gas_constant = 296.0",
-                                                  "gas_constant = 296.0\nflux_capacitor = 1.0")))
+    case = load_case(write(tmp_path, TEXT.replace("max_pressure_factor = 1.1",
+                                                  "max_pressure_factor = 1.1\nflux_capacitor = 1.0")))
     with pytest.raises(InputError, match="parameters.flux_capacitor"):
         build_problem(case)
-    case = load_case(write(tmp_path, TEXT.replace("gas_constant = 296.0",
-                                                  "gas_constant = 296.0\ngrain_mass = 1.0")))
+    case = load_case(write(tmp_path, TEXT.replace("max_pressure_factor = 1.1",
+                                                  "max_pressure_factor = 1.1\ngrain_mass = 1.0")))
     with pytest.raises(InputError, match="computed by the model"):
         build_problem(case)
 

@@ -106,3 +106,17 @@ def test_paper_vehicle_aero_tables(paper_eval):
             band = np.diff(c[(mach >= 0.5) & (mach <= 4.0)])
             assert np.sum(np.diff(np.sign(band)) != 0) == 1
     assert np.all(cl[:, :, alpha < 0] < 0)
+
+
+def test_propellant_sets_the_thermochemistry(paper_case):
+    from dataclasses import replace
+
+    base = build_problem(paper_case)
+    other = build_problem(replace(paper_case, model={**paper_case.model,
+                                                     "propellant": "htpb_ap_nonmetal"}))
+    assert base.get_val("gas_constant")[0] == 296.0
+    assert other.get_val("chamber_temperature")[0] == 2900.0
+    base.run_model()
+    other.run_model()
+    # a cooler gas expands less: lower characteristic velocity and Isp
+    assert other.get_val("isp_vac")[0] < base.get_val("isp_vac")[0]

@@ -59,3 +59,32 @@ def load_materials() -> dict[str, dict[str, Material]]:
                 numeric[key] = float(val)
             out[group][name] = Material(group, name, numeric, str(props.get("note", "")))
     return out
+
+
+#: Numeric fields a propellant entry must have (SI units).
+PROPELLANT_FIELDS = ("gas_constant", "chamber_temperature", "specific_heat_ratio", "density")
+
+
+def load_propellants() -> dict[str, dict[str, float]]:
+    """Load the built-in propellants (``propellants.toml``), validated.
+
+    Returns
+    -------
+    dict
+        ``{name: {field: value}}`` with the fields of :data:`PROPELLANT_FIELDS`.
+    """
+    source = "builtin:propellants.toml"
+    raw = tomllib.loads(resources.files("slv_mdao.data").joinpath("propellants.toml").read_text())
+    out: dict[str, dict[str, float]] = {}
+    for name, props in raw.items():
+        vals = {}
+        for key in PROPELLANT_FIELDS:
+            val = props.get(key)
+            if not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
+                raise InputError(source, f"{name}.{key}", val, "must be a positive finite number")
+            vals[key] = float(val)
+        if vals["specific_heat_ratio"] <= 1.0:
+            raise InputError(source, f"{name}.specific_heat_ratio", vals["specific_heat_ratio"],
+                             "must exceed 1")
+        out[name] = vals
+    return out

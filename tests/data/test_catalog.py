@@ -63,3 +63,13 @@ def test_materials_load():
     mats = load_materials()
     assert mats["case"]["D6AC"]["ultimate_strength"] > 1e9
     assert {"EPDM"} <= set(mats["insulation"]) and {"carbon_phenolic"} <= set(mats["nozzle"])
+
+
+def test_propellants_load():
+    from slv_mdao.data import load_propellants
+
+    props = load_propellants()
+    paper = props["paper_composite"]
+    assert (paper["gas_constant"], paper["chamber_temperature"], paper["specific_heat_ratio"]) \
+        == (296.0, 3300.0, 1.2)  # the paper's text after Eq. 9
+    assert all(p["specific_heat_ratio"] > 1 for p in props.values())
