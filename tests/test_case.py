@@ -94,12 +94,11 @@ def test_relative_user_catalog(tmp_path):
 def test_unknown_parameter_named_at_build(tmp_path):
     from slv_mdao.problem import build_problem
 
-    case = load_case(write(tmp_path, TEXT.replace("max_pressure_factor = 1.1",
-                                                  "max_pressure_factor = 1.1\nflux_capacitor = 1.0")))
+    line = "max_pressure_factor = 1.1"
+    case = load_case(write(tmp_path, TEXT.replace(line, line + "\nflux_capacitor = 1.0")))
     with pytest.raises(InputError, match="parameters.flux_capacitor"):
         build_problem(case)
-    case = load_case(write(tmp_path, TEXT.replace("max_pressure_factor = 1.1",
-                                                  "max_pressure_factor = 1.1\ngrain_mass = 1.0")))
+    case = load_case(write(tmp_path, TEXT.replace(line, line + "\ngrain_mass = 1.0")))
     with pytest.raises(InputError, match="computed by the model"):
         build_problem(case)
 
