@@ -41,3 +41,11 @@ def test_registered_objective(paper_case):
     prob = build_problem(paper_case, objective="gross_mass_per_payload")
     prob.run_model()
     assert prob.get_val("objective")[0] == pytest.approx(prob.get_val("gross_mass")[0] / 100.0)
+
+
+def test_openmdao_slv_command(paper_case_path):
+    exe = sys.executable.replace("python", "openmdao")
+    r = subprocess.run([exe, "slv", "evaluate", str(paper_case_path), "--json"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert '"gross_mass_kg"' in r.stdout
