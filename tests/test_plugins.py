@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 from importlib.metadata import entry_points
 
 import openmdao.api as om
@@ -31,7 +32,7 @@ def test_openmdao_list_installed_shows_the_plugins():
     r = subprocess.run([sys.executable, "-m", "openmdao.utils.om", "list_installed"],
                        capture_output=True, text=True)
     if r.returncode != 0:  # fall back to the console script next to the interpreter
-        r = subprocess.run([sys.executable.replace("python", "openmdao"), "list_installed"],
+        r = subprocess.run([str(Path(sys.executable).with_name("openmdao")), "list_installed"],
                            capture_output=True, text=True)
     assert "TrajectoryComp" in r.stdout and "LaunchVehicleMDF" in r.stdout
 
@@ -44,7 +45,7 @@ def test_registered_objective(paper_case):
 
 
 def test_openmdao_slv_command(paper_case_path):
-    exe = sys.executable.replace("python", "openmdao")
+    exe = str(Path(sys.executable).with_name("openmdao"))
     r = subprocess.run([exe, "slv", "evaluate", str(paper_case_path), "--json"],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
