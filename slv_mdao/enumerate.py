@@ -4,8 +4,10 @@ For each admissible pair of catalog motors (pairs that break the catalog-only co
 C8 ``D_1 >= D_2`` or C9 ``m_1 >= m_2`` are skipped and listed as such), the 13 continuous
 variables are optimized by a multi-start local method:
 
-1. starts: the case's initial design plus ``n_starts - 1`` points of a scrambled Latin
-   hypercube over the variable bounds (seeded);
+1. starts: the case's initial design, ``n_starts - 1`` points of a scrambled Latin
+   hypercube over the variable bounds (seeded), and the best design of a short global
+   screening of the pair by the stock GA (``ga_budget`` evaluations, recorded in
+   ``pairs/<m1>-<m2>/ga/``);
 2. from each start, SLSQP (``om.ScipyOptimizeDriver``) with central finite-difference
    totals of the whole model (``approx_totals``), recorded by a ``RunRecorder``; a start
    whose SLSQP stops short (line-search failure, or a violation above the tolerance) is
@@ -68,9 +70,30 @@ def _starts(case: Case, n_starts: int, seed: int) -> list[dict[str, float]]:
     return starts
 
 
+def _ga_start(base: Case, motors: tuple[int, int], pair_dir: Path, seed: int,
+               ga_budget: int) -> tuple[dict[str, float] | None, int]:
+    """A global screening of one pair: the stock GA on its 13 continuous variables.
+
+    Returns the GA's best feasible (else least infeasible) design as a start for SLSQP, and
+    the evaluations spent. Every case is recorded in ``pair_dir/ga/cases.sqlite``.
+    """
+    from dataclasses import replace
+
+    from slv_mdao.optimize import optimize
+
+    cands = {slot: [m for m in base.candidates[slot] if m.id == mid]
+             for slot, mid in zip(("stage1_motor", "stage2_motor"), motors, strict=True)}
+    pop = 40
+    res = optimize(replace(base, candidates=cands), pop_size=pop,
+                   generations=max(1, ga_budget // pop), seed=seed, out_dir=pair_dir / "ga",
+                   algorithm="MixedVariableGA", progress=False)
+    point = (res["best"] or res["final_point"])["design"]
+    return {n: point[n] for n in base.variables}, int(res["evaluations"])
+
+
 def optimize_pair(case_path: str, motors: tuple[int, int], out_dir: str, seed: int,
-                  n_starts: int, maxiter: int) -> dict[str, Any]:
-    """Multi-start SLSQP of one motor pair; returns its certificate entry."""
+                  n_starts: int, maxiter: int, ga_budget: int = 2000) -> dict[str, Any]:
+    """Global screening plus multi-start SLSQP of one motor pair; its certificate entry."""
     import openmdao.api as om
 
     from slv_mdao.problem import build_problem, results_of
@@ -84,7 +107,12 @@ def optimize_pair(case_path: str, motors: tuple[int, int], out_dir: str, seed: i
     least: dict[str, Any] | None = None
     evaluations = 0
     t0 = time.perf_counter()
-    for k, start in enumerate(_starts(base, n_starts, seed)):
+    starts = _starts(base, n_starts, seed)
+    if ga_budget > 0:
+        ga_point, ga_evals = _ga_start(base, motors, pair_dir, seed, ga_budget)
+        evaluations += ga_evals
+        starts.append(ga_point)
+    for k, start in enumerate(starts):
         point = start
         for attempt in range(2):  # a start that stops short is resumed once from its end
             case = base.with_overrides({n: repr(float(v)) for n, v in point.items()})
@@ -128,14 +156,15 @@ def optimize_pair(case_path: str, motors: tuple[int, int], out_dir: str, seed: i
         "most_violated": max(cons, key=cons.get),
         "max_violation": chosen["max_violation"],
         "evaluations": evaluations,
-        "starts": n_starts,
+        "starts": len(starts),
+        "best_start": chosen["start"],
         "wall_time_s": time.perf_counter() - t0,
     }
 
 
 def enumerate_pairs(case: Case, out_dir: str | Path | None = None, seed: int = 1,
                     workers: int = 1, budget: int | None = None, n_starts: int = 6,
-                    maxiter: int = 200) -> dict[str, Any]:
+                    maxiter: int = 200, ga_budget: int = 2000) -> dict[str, Any]:
     """Optimize every admissible motor pair; write ``certificate.json``.
 
     Parameters
@@ -155,15 +184,18 @@ def enumerate_pairs(case: Case, out_dir: str | Path | None = None, seed: int = 1
         Starts per pair (with the case's initial design as the first).
     maxiter : int
         SLSQP iterations per start.
+    ga_budget : int
+        Evaluations of the stock GA that screens each pair first; its best design is one
+        more SLSQP start (0: no screening).
     """
     if budget is not None:
-        n_starts = max(1, budget // 3000)
+        n_starts = max(1, (budget - ga_budget) // 3000)
     stem = Path(case.source).stem
     out = Path(out_dir) if out_dir else Path("runs") / f"{stem}-enumerate-s{seed}"
     out.mkdir(parents=True, exist_ok=True)
     pairs, skipped = admissible_pairs(case)
     t0 = time.perf_counter()
-    args = [(case.source, p, str(out), seed, n_starts, maxiter) for p in pairs]
+    args = [(case.source, p, str(out), seed, n_starts, maxiter, ga_budget) for p in pairs]
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             entries = list(pool.map(_optimize_pair_star, args))
@@ -177,7 +209,8 @@ def enumerate_pairs(case: Case, out_dir: str | Path | None = None, seed: int = 1
         "objective": entries[0]["objective_name"] if entries else None,
         "seed": seed,
         "starts_per_pair": n_starts,
-        "method": "multi-start SLSQP (Latin hypercube + initial design), fd totals",
+        "method": ("GA screening + multi-start SLSQP (initial design, Latin hypercube, GA "
+                   "best), fd totals"),
         "feasibility_tol": FEASIBILITY_TOL,
         "pairs": entries,
         "skipped": skipped,
