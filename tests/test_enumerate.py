@@ -27,7 +27,7 @@ def test_two_pair_certificate(tmp_path):
     f = tmp_path / "small.toml"
     f.write_text(text)
     cert = enumerate_pairs(load_case(f), out_dir=tmp_path / "cert", seed=1, workers=1,
-                           n_starts=1, maxiter=200)
+                           n_starts=1, maxiter=200, ga_budget=400)
     saved = json.loads((tmp_path / "cert" / "certificate.json").read_text())
     assert [p["motors"] for p in saved["pairs"]] == [[12, 22]]
     assert saved["skipped"][0]["motors"] == [12, 21]
@@ -37,4 +37,10 @@ def test_two_pair_certificate(tmp_path):
     assert abs(entry["objective"] / 23530 - 1) < 0.01
     assert saved["best"]["motors"] == [12, 22]
     assert (tmp_path / "cert" / "pairs" / "12-22" / "start0-0.sqlite").exists()
+    # the GA screening ran on the pair alone and seeded one more start
+    assert entry["starts"] == 2
+    ga_result = json.loads((tmp_path / "cert" / "pairs" / "12-22" / "ga" / "result.json")
+                           .read_text())
+    assert ga_result["evaluations"] >= 400
+    assert entry["evaluations"] > ga_result["evaluations"]
     assert "12+22" in format_certificate(cert)
