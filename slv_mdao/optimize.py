@@ -12,6 +12,7 @@ import math
 import shutil
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,7 @@ from pymoo.core.callback import Callback
 from slv_mdao.case import Case
 from slv_mdao.driver import RobustPymooDriver
 from slv_mdao.errors import InputError
-from slv_mdao.problem import build_problem, objective_output, results_of
+from slv_mdao.problem import OBJECTIVE_REF, build_problem, objective_output, results_of
 from slv_mdao.recorder import RunRecorder
 
 RECORDER_FILE = "cases.sqlite"
@@ -135,8 +136,6 @@ def optimize(case: Case, pop_size: int | None = None, generations: int | None = 
         raise InputError("command line", "--algorithm", algorithm,
                          "must be MixedVariableGA or PairNichingGA")
     if objective is not None:
-        from dataclasses import replace
-
         case = replace(case, objective=objective)
     stem = Path(case.source).stem
     out = Path(out_dir) if out_dir is not None else Path("runs") / f"{stem}-{algorithm}-s{seed}"
@@ -146,8 +145,6 @@ def optimize(case: Case, pop_size: int | None = None, generations: int | None = 
         rec_path.unlink()
     if Path(case.source).is_file():
         shutil.copyfile(case.source, out / "case.toml")
-
-    from slv_mdao.problem import OBJECTIVE_REF
 
     obj_name = objective_output(case)
     callback = ProgressCallback(stream=sys.stderr if progress else None,
@@ -192,12 +189,9 @@ def optimize(case: Case, pop_size: int | None = None, generations: int | None = 
         result["margins"] = {k: -v for k, v in best["constraints"].items()}
     (out / RESULT_FILE).write_text(json.dumps(_finite(result), indent=2))
     if report:
-        try:
-            from slv_mdao.report import write_report
+        from slv_mdao.report import write_report
 
-            write_report(out)
-        except ImportError:
-            pass
+        write_report(out)
     result["out_dir"] = str(out)
     return result
 
