@@ -84,3 +84,18 @@ def test_set_any_free_parameter(paper_case_path, capsys):
     assert main(["evaluate", str(paper_case_path), "--json"]) == 0
     base = json.loads(capsys.readouterr().out)["stage3"]["structural_mass_kg"]
     assert heavier > base * 1.1  # case and domes scale with the safety factor
+
+
+def test_optimize_and_report_commands(paper_case_path, tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["optimize", str(paper_case_path), "--pop", "8", "--gen", "2", "--seed", "3",
+                 "--algorithm", "MixedVariableGA", "--out", str(out), "--quiet"])
+    text = capsys.readouterr().out
+    saved = json.loads((out / "result.json").read_text())
+    # exit code 0 with a feasible design, 1 when the budget found none (16 evaluations here)
+    assert code == (0 if saved["best"] else 1)
+    assert "MixedVariableGA: 17 evaluations" in text and (out / "report.md").is_file()
+    assert main(["report", str(out), "--svg"]) == 0
+    assert (out / "figures" / "flight.svg").is_file()
+    assert main(["optimize", str(paper_case_path), "--pop", "1", "--out", str(out)]) == 2
+    assert main(["report", str(tmp_path / "nothing")]) == 2
