@@ -206,7 +206,8 @@ def build_parser() -> argparse.ArgumentParser:
     en.add_argument("--out", default=None, help="output folder (default: runs/<case>-enumerate)")
     en.add_argument("--seed", type=int, default=1, help="random seed")
     en.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes")
-    en.add_argument("--budget", type=int, default=None, help="evaluations per pair")
+    en.add_argument("--budget", type=int, default=None,
+                    help="model evaluations per pair (sets the SLSQP starts, ~3,000 each)")
     en.set_defaults(func=cmd_enumerate)
 
     ae = case_cmd("aero", "print (and plot) the aerodynamic tables of the case's vehicle")

@@ -178,8 +178,8 @@ def enumerate_pairs(case: Case, out_dir: str | Path | None = None, seed: int = 1
     workers : int
         Processes (pairs run in parallel).
     budget : int or None
-        If given, the number of starts is chosen so that roughly this many model evaluations
-        are spent per pair (about 3,000 per start).
+        If given, the number of SLSQP starts is chosen so that roughly this many model
+        evaluations are spent per pair: ``ga_budget`` for the screening, about 3,000 a start.
     n_starts : int
         Starts per pair (with the case's initial design as the first).
     maxiter : int
