@@ -182,6 +182,9 @@ def optimize(case: Case, pop_size: int | None = None, generations: int | None = 
         "best": best,
         "final_point": res_now,
         "history": callback.history,
+        # PairNichingGA: one row per SLSQP polish (generation, pair indices, F/CV before/after)
+        "polish": [dict(row, pair=list(row["pair"]))
+                   for row in getattr(driver.run_settings.get("callback"), "log", [])],
         "paper_reference": case.paper_reference,
     }
     if best is not None:

@@ -70,3 +70,15 @@ def test_pair_niching_same_seed_same_result(paper_case, tmp_path):
                      algorithm="PairNichingGA", progress=False) for k in ("a", "b")]
     assert runs[0]["final_point"]["design"] == runs[1]["final_point"]["design"]
     assert runs[0]["evaluations"] == runs[1]["evaluations"]
+
+
+def test_polish_log_in_result(paper_case, tmp_path):
+    import json
+
+    optimize(paper_case, pop_size=20, generations=60, seed=4, out_dir=tmp_path / "p",
+             algorithm="PairNichingGA", progress=False)
+    saved = json.loads((tmp_path / "p" / "result.json").read_text())
+    assert saved["polish"], "the schedule polishes at 10 % of the budget"
+    row = saved["polish"][0]
+    assert {"generation", "pair", "start_F", "end_F", "evaluations"} <= set(row)
+    assert sum(r["evaluations"] for r in saved["polish"]) < saved["evaluations"]
