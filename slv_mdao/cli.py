@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 from collections.abc import Sequence
@@ -36,16 +35,6 @@ def _load(args: argparse.Namespace):
     case = load_case(args.case)
     sets = _parse_sets(getattr(args, "set", None))
     return case.with_overrides(sets) if sets else case
-
-
-def _json_safe(obj: Any) -> Any:
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    return obj
 
 
 def format_evaluation(res: dict[str, Any], paper: dict[str, Any] | None = None) -> str:
@@ -96,7 +85,7 @@ def format_evaluation(res: dict[str, Any], paper: dict[str, Any] | None = None) 
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from slv_mdao.problem import evaluate, timeseries_of
+    from slv_mdao.problem import evaluate, json_safe, timeseries_of
 
     case = _load(args)
     prob, res = evaluate(case, objective=args.objective)
@@ -105,7 +94,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
         write_timeseries_csv(args.timeseries, timeseries_of(prob))
     if args.json:
-        print(json.dumps(_json_safe(res), indent=2))
+        print(json.dumps(json_safe(res), indent=2))
     else:
         print(format_evaluation(res, case.paper_reference))
     return 0

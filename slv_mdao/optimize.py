@@ -22,7 +22,13 @@ from pymoo.core.callback import Callback
 from slv_mdao.case import Case
 from slv_mdao.driver import RobustPymooDriver
 from slv_mdao.errors import InputError
-from slv_mdao.problem import OBJECTIVE_REF, build_problem, objective_output, results_of
+from slv_mdao.problem import (
+    OBJECTIVE_REF,
+    build_problem,
+    json_safe,
+    objective_output,
+    results_of,
+)
 from slv_mdao.recorder import RunRecorder
 
 RECORDER_FILE = "cases.sqlite"
@@ -190,23 +196,13 @@ def optimize(case: Case, pop_size: int | None = None, generations: int | None = 
     if best is not None:
         result["best_objective"] = best["objective"]["value"]
         result["margins"] = {k: -v for k, v in best["constraints"].items()}
-    (out / RESULT_FILE).write_text(json.dumps(_finite(result), indent=2))
+    (out / RESULT_FILE).write_text(json.dumps(json_safe(result), indent=2))
     if report:
         from slv_mdao.report import write_report
 
         write_report(out)
     result["out_dir"] = str(out)
     return result
-
-
-def _finite(obj: Any) -> Any:
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_finite(v) for v in obj]
-    return obj
 
 
 def format_summary(result: dict[str, Any], case: Case) -> str:
@@ -222,13 +218,8 @@ def format_summary(result: dict[str, Any], case: Case) -> str:
         return "\n".join(lines)
     d = best["design"]
     lines.append(f"{'':<22}{'this run':>14}{'paper':>12}")
-    table6 = {"stage1_motor": 12, "stage2_motor": 22, "motor_length": 0.90,
-              "motor_diameter": 0.83, "chamber_pressure": 77.42e5, "exit_pressure": 0.133e5,
-              "grain_shape_coeff": 1.14, "burn_rate": 6.71e-3, "grain_density": 1683.1,
-              "vertical_time": 3.01, "pitchover_end_time": 21.57, "coast1_time": 4.46,
-              "coast2_time": 372.61, "alpha_max": 5.731, "maneuver_param": 0.319}
     for k, v in d.items():
-        lines.append(f"{k:<22}{v:14.5g}{table6.get(k, float('nan')):12.5g}")
+        lines.append(f"{k:<22}{v:14.5g}{paper.get(k, float('nan')):12.5g}")
     lines.append(f"{'gross mass (kg)':<22}{best['gross_mass_kg']:14.1f}"
                  f"{paper.get('gross_mass', float('nan')):12.1f}")
     lines.append(f"{'length (m)':<22}{best['length_m']:14.2f}"

@@ -138,6 +138,17 @@ def free_inputs(prob: om.Problem) -> dict[str, tuple[Any, str | None, str]]:
     return out
 
 
+def json_safe(obj: Any) -> Any:
+    """A copy of a results structure with non-finite floats as ``None`` (valid JSON)."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    return obj
+
+
 def _f(prob: om.Problem, name: str, units: str | None = None) -> float:
     val = float(np.asarray(prob.get_val(name, units=units)).ravel()[0])
     return val if math.isfinite(val) else float("nan")

@@ -32,13 +32,6 @@ CASES_CSV = "cases.csv"
 
 #: The paper's Table 6 (optimum values of the variables): the comparison column of the
 #: continuous variables when the case has a ``[paper_reference]``.
-PAPER_TABLE6: dict[str, float] = {
-    "stage1_motor": 12, "stage2_motor": 22, "motor_length": 0.90, "motor_diameter": 0.83,
-    "chamber_pressure": 77.42e5, "exit_pressure": 0.133e5, "grain_shape_coeff": 1.14,
-    "burn_rate": 6.71e-3, "grain_density": 1683.1, "vertical_time": 3.01,
-    "pitchover_end_time": 21.57, "coast1_time": 4.46, "coast2_time": 372.61,
-    "alpha_max": 5.731, "maneuver_param": 0.319,
-}
 
 #: Table 7 rows: label, unit, key of ``results_of(...)['stage3']``, scale, paper key.
 TABLE7_ROWS = (
@@ -173,7 +166,7 @@ def _run_statistics(run: RunHistory) -> list[str]:
 
 def _design_table(run: RunHistory, best: EvaluatedCase, res: dict[str, Any]) -> list[str]:
     paper = run.case.paper_reference
-    ref = {**PAPER_TABLE6, **paper} if paper else {}
+    ref = paper or {}
     header = ["variable", "lower", "upper", "this run"] + (["paper", "diff"] if ref else [])
     rows = []
     for slot in ("stage1_motor", "stage2_motor"):

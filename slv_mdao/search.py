@@ -31,7 +31,13 @@ from pymoo.core.individual import Individual
 from pymoo.core.population import Population
 from pymoo.core.survival import Survival
 
+from slv_mdao.constraints.constraints_comp import CONSTRAINTS
+
 MOTOR_KEYS = ("stage1_motor_index__0", "stage2_motor_index__0")
+
+#: Rows of pymoo's G that depend on the motor pair only (C8 D1 >= D2, C9 m1 >= m2): the
+#: driver lists the upper-bounded constraints in the order they were added (CONSTRAINTS).
+CATALOG_ROWS = tuple(list(CONSTRAINTS).index(n) for n in ("c08_diameter", "c09_motor_mass"))
 
 
 def pair_of(x: dict) -> tuple[int, int]:
@@ -53,7 +59,7 @@ class PairNicheSurvival(Survival):
         left over.
     """
 
-    def __init__(self, max_share: float = 0.3, catalog_rows=(7, 8)) -> None:
+    def __init__(self, max_share: float = 0.3, catalog_rows=CATALOG_ROWS) -> None:
         super().__init__(filter_infeasible=False)
         self.max_share = max_share
         self.catalog_rows = list(catalog_rows)
@@ -117,7 +123,7 @@ class PairPolishCallback(Callback):
     """
 
     def __init__(self, at_evals=(2000, 6000, 11000, 16000), n_pairs: int = 3,
-                 max_evals: int = 1200, budget: int | None = None, catalog_rows=(7, 8),
+                 max_evals: int = 1200, budget: int | None = None, catalog_rows=CATALOG_ROWS,
                  step: float = 1e-6, inner: Callback | None = None):
         super().__init__()
         self.at_evals = sorted(at_evals)
