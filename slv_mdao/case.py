@@ -5,6 +5,12 @@ the continuous design variables with their bounds, the constraint limits (paper 
 the objective, model options, physical parameters and optimizer settings. ``load_case``
 returns a frozen :class:`Case` or raises :class:`~slv_mdao.errors.InputError` naming the
 field and the value; nothing half-loaded is ever returned. See ``docs/case-files.md``.
+
+Every number is checked against its physical range, from one table per kind of input
+(:mod:`slv_mdao.data.parameters` for the mission, the variables, the parameters and the
+published reference; the constraint table for the limits), and a value outside that
+looks like a unit slip says so (:mod:`slv_mdao.data.ranges`). The file is read as UTF-8
+text by :func:`slv_mdao.data.textfile.read_text`, the same reader as the catalog's.
 """
 
 from __future__ import annotations
@@ -34,24 +40,37 @@ from slv_mdao.data.materials import (
     load_materials,
     load_propellants,
 )
+from slv_mdao.data.parameters import (
+    MISSION_RANGES,
+    PARAMETER_RANGES,
+    REFERENCE_RANGES,
+    SET_ELSEWHERE,
+    VARIABLE_RANGES,
+)
+from slv_mdao.data.ranges import Range
+from slv_mdao.data.textfile import read_text
 from slv_mdao.errors import InputError
 from slv_mdao.names import ALGORITHMS, BUILTIN_OBJECTIVES, MOTOR_SLOTS, registered_objectives
 
-#: The continuous design variables (paper Table 3, X3-X15): name -> (units, description).
+_VARIABLE_DESCRIPTIONS = {
+    "motor_length": "third-stage case cylindrical length L_m3",
+    "motor_diameter": "third-stage motor diameter D_m3",
+    "chamber_pressure": "third-stage chamber pressure p_c3",
+    "exit_pressure": "third-stage nozzle exit pressure p_e3",
+    "grain_shape_coeff": "third-stage grain shape coefficient k_s3",
+    "burn_rate": "third-stage propellant burning rate u_3",
+    "grain_density": "third-stage propellant density rho_gn3",
+    "vertical_time": "end of the vertical rise t_v",
+    "pitchover_end_time": "end of the pitch-over t_m",
+    "coast1_time": "coast between stage-1 burnout and stage-2 ignition t_c1",
+    "coast2_time": "coast between stage-2 burnout and stage-3 ignition t_c2",
+    "alpha_max": "largest |angle of attack| of the pitch-over",
+    "maneuver_param": "pitch-over maneuver parameter a_m",
+}
+#: The continuous design variables (paper Table 3, X3-X15): name -> (units, description);
+#: the units are those of the variable's range (slv_mdao.data.parameters.VARIABLE_RANGES).
 CONTINUOUS_VARIABLES: dict[str, tuple[str | None, str]] = {
-    "motor_length": ("m", "third-stage case cylindrical length L_m3"),
-    "motor_diameter": ("m", "third-stage motor diameter D_m3"),
-    "chamber_pressure": ("Pa", "third-stage chamber pressure p_c3"),
-    "exit_pressure": ("Pa", "third-stage nozzle exit pressure p_e3"),
-    "grain_shape_coeff": (None, "third-stage grain shape coefficient k_s3"),
-    "burn_rate": ("m/s", "third-stage propellant burning rate u_3"),
-    "grain_density": ("kg/m**3", "third-stage propellant density rho_gn3"),
-    "vertical_time": ("s", "end of the vertical rise t_v"),
-    "pitchover_end_time": ("s", "end of the pitch-over t_m"),
-    "coast1_time": ("s", "coast between stage-1 burnout and stage-2 ignition t_c1"),
-    "coast2_time": ("s", "coast between stage-2 burnout and stage-3 ignition t_c2"),
-    "alpha_max": ("deg", "largest |angle of attack| of the pitch-over"),
-    "maneuver_param": (None, "pitch-over maneuver parameter a_m"),
+    name: (VARIABLE_RANGES[name].units, desc) for name, desc in _VARIABLE_DESCRIPTIONS.items()
 }
 
 #: The integer design variables: name -> (stage, description).
@@ -73,20 +92,34 @@ CONSTRAINT_LIMITS: dict[str, tuple[str | None, str, float, float]] = {
     for c in BY_LIMIT.values()
 }
 
-#: Numeric ``[mission]`` fields: name -> (units, default or ... if required, lower, upper).
-MISSION_FIELDS: dict[str, tuple[str | None, Any, float, float]] = {
-    "payload_mass": ("kg", ..., 1e-3, 1e5),
-    "instrument_module_mass": ("kg", ..., 0.0, 1e5),
-    "deployment_module_mass": ("kg", ..., 0.0, 1e5),
-    "fairing_mass": ("kg", ..., 0.0, 1e5),
-    "orbit_altitude": ("m", ..., 8.0e4, 5.0e6),
+#: Defaults of the numeric ``[mission]`` fields (``...``: required; None: optional).
+MISSION_DEFAULTS: dict[str, Any] = {
+    "payload_mass": ...,
+    "instrument_module_mass": ...,
+    "deployment_module_mass": ...,
+    "fairing_mass": ...,
+    "orbit_altitude": ...,
     # orbit mode: perigee >= h - tol, apogee <= h + tol (a chosen default, not a standard)
-    "altitude_tolerance": ("m", 20.0e3, 1.0, 1.0e6),
+    "altitude_tolerance": 20.0e3,
     # paper mode: C7 |gamma_f| <= tol (Table 4: 0.2 deg)
-    "flight_path_angle_tolerance": ("deg", 0.2, 1.0e-3, 90.0),
+    "flight_path_angle_tolerance": 0.2,
     # orbit mode, optional: O3 eccentricity <= limit
-    "max_eccentricity": (None, None, 1.0e-5, 0.99),
+    "max_eccentricity": None,
 }
+#: Numeric ``[mission]`` fields: name -> (units, default or ... if required, lower, upper);
+#: the ranges are those of slv_mdao.data.parameters.MISSION_RANGES.
+MISSION_FIELDS: dict[str, tuple[str | None, Any, float, float]] = {
+    k: (MISSION_RANGES[k].units, default, MISSION_RANGES[k].lo, MISSION_RANGES[k].hi)
+    for k, default in MISSION_DEFAULTS.items()
+}
+
+#: The keys of ``[paper_reference]``: the two motors, the continuous variables and the
+#: published results that the summaries and reports compare with.
+PAPER_REFERENCE_KEYS: tuple[str, ...] = (
+    *MOTOR_SLOTS,
+    *_VARIABLE_DESCRIPTIONS,
+    *REFERENCE_RANGES,
+)
 
 #: An explicit C1/C2 limit may differ from the mission's by this fraction at most (the
 #: paper's C1 of 7,560 m/s is 0.023 % below the circular speed at 600 km).
@@ -232,9 +265,7 @@ class Case:
                 doc["mission"][name] = val
             elif name in CONSTRAINT_LIMITS:
                 doc.setdefault("constraints", {})[name] = val
-            else:  # a parameter: any free input of the model, checked by build_problem
-                if val < 0.0:
-                    raise InputError("command line", fld, text, "must be >= 0")
+            else:  # a parameter: its range (parse_case); a name not known here: build_problem
                 doc.setdefault("parameters", {})[name] = val
                 cli_params.add(name)
         try:
@@ -405,14 +436,20 @@ class _Reader:
         positive: bool = True,
         lo: float = -math.inf,
         hi: float = math.inf,
+        rng: Range | None = None,
     ) -> float:
+        """A finite number (positive if ``positive``), in ``rng`` or in ``[lo, hi]``."""
         val = self.get(key, default, (int, float), "a number")
         val = float(val)
         if not math.isfinite(val):
             raise InputError(self.source, self.name(key), val, "must be finite")
         if positive and val <= 0.0:
             raise InputError(self.source, self.name(key), val, "must be positive")
-        if not lo <= val <= hi:
+        if rng is not None:
+            reason = rng.problem(val)
+            if reason:
+                raise InputError(self.source, self.name(key), val, reason)
+        elif not lo <= val <= hi:
             raise InputError(
                 self.source,
                 self.name(key),
@@ -443,25 +480,6 @@ class _Reader:
             raise InputError(
                 self.source, self.name(unknown[0]), self.table[unknown[0]], "unknown key"
             )
-
-
-def _physical_variable_range(name: str) -> tuple[float, float]:
-    """Physically admissible range of a variable's bounds (guards unit mistakes)."""
-    return {
-        "motor_length": (0.05, 20.0),
-        "motor_diameter": (0.05, 5.0),
-        "chamber_pressure": (1.0e5, 3.0e7),
-        "exit_pressure": (1.0e2, 1.0e6),
-        "grain_shape_coeff": (0.1, 20.0),
-        "burn_rate": (1.0e-4, 0.1),
-        "grain_density": (500.0, 3000.0),
-        "vertical_time": (0.1, 60.0),
-        "pitchover_end_time": (0.5, 200.0),
-        "coast1_time": (0.0, 600.0),
-        "coast2_time": (0.0, 5000.0),
-        "alpha_max": (0.0, 30.0),
-        "maneuver_param": (1.0e-3, 100.0),
-    }[name]
 
 
 def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
@@ -508,11 +526,9 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
     )
     objective = _parse_objective(source, top.get("objective", {"name": "gross_mass"}))
     model = _parse_model(source, top.get("model", {}))
-    par_r = _Reader(source, top.get("parameters", {}), "parameters")
-    parameters = {key: par_r.number(key, positive=False, lo=0.0) for key in list(par_r.table)}
-    par_r.finish()
+    parameters = _parse_parameters(source, top.get("parameters", {}))
     optimizer = _parse_optimizer(source, top.get("optimizer", {}))
-    paper = top.get("paper_reference", {}, (dict,), "a table")
+    paper = _parse_paper_reference(source, top.get("paper_reference", {}), catalog)
     top.finish()
     return Case(
         source=source,
@@ -544,11 +560,12 @@ def _parse_mission(source: str, table: Any) -> tuple[str, dict[str, float]]:
     if targets not in TARGET_MODES:
         raise InputError(source, "mission.targets", targets, f"must be one of {TARGET_MODES}")
     mission: dict[str, float] = {}
-    for k, (_, default, lo, hi) in MISSION_FIELDS.items():
+    for k, default in MISSION_DEFAULTS.items():
         if default is None and k not in mission_r.table:
             mission_r.used.add(k)
             continue
-        mission[k] = mission_r.number(k, default, positive=lo > 0.0, lo=lo, hi=hi)
+        rng = MISSION_RANGES[k]
+        mission[k] = mission_r.number(k, default, positive=rng.lo > 0.0, rng=rng)
     mission_r.finish()
     if targets == "paper" and "max_eccentricity" in mission:
         raise InputError(
@@ -639,14 +656,14 @@ def _parse_variables(source: str, table: Any) -> dict[str, Variable]:
     variables = {}
     for name, (units, desc) in CONTINUOUS_VARIABLES.items():
         vr = _Reader(source, var_r.get(name), f"variables.{name}")
-        plo, phi = _physical_variable_range(name)
-        lower = vr.number("lower", positive=False, lo=plo, hi=phi)
-        upper = vr.number("upper", positive=False, lo=plo, hi=phi)
+        rng = VARIABLE_RANGES[name]
+        lower = vr.number("lower", positive=False, rng=rng)
+        upper = vr.number("upper", positive=False, rng=rng)
         if lower > upper:
             raise InputError(
                 source, f"variables.{name}.lower", lower, f"lower bound above upper bound {upper}"
             )
-        initial = vr.number("initial", 0.5 * (lower + upper), positive=False, lo=plo, hi=phi)
+        initial = vr.number("initial", 0.5 * (lower + upper), positive=False, rng=rng)
         if not lower <= initial <= upper:
             raise InputError(
                 source,
@@ -740,6 +757,63 @@ def _parse_optimizer(source: str, table: Any) -> OptimizerSettings:
     return optimizer
 
 
+def _parse_parameters(source: str, table: Any) -> dict[str, float]:
+    """``[parameters]``: physical inputs of the model, each in its physical range.
+
+    A name of :data:`~slv_mdao.data.parameters.PARAMETER_RANGES` is checked against its
+    range; a free input that another table sets (a mission mass, a constraint limit) is
+    refused and named with that table, so that one value has one place. Any other name
+    (perhaps an input of a plug-in objective) must be finite and >= 0 and is checked
+    against the model when the problem is built.
+    """
+    par_r = _Reader(source, table, "parameters")
+    parameters = {}
+    for key in list(par_r.table):
+        if key in SET_ELSEWHERE:
+            raise InputError(
+                source,
+                par_r.name(key),
+                par_r.table[key],
+                f"is set by {SET_ELSEWHERE[key]}, not by [parameters]",
+            )
+        rng = PARAMETER_RANGES.get(key)
+        if rng is None:
+            parameters[key] = par_r.number(key, positive=False, lo=0.0)
+        else:
+            parameters[key] = par_r.number(key, positive=False, rng=rng)
+    par_r.finish()
+    return parameters
+
+
+def _parse_paper_reference(source: str, table: Any, catalog: MotorCatalog) -> dict[str, Any]:
+    """``[paper_reference]``: published values to compare with, validated like the rest.
+
+    Known keys only (:data:`PAPER_REFERENCE_KEYS`); the motors are integer ids of the
+    catalog, of their stage's block; the variables lie in their physical ranges (not
+    necessarily within the case's bounds) and the results in theirs.
+    """
+    ref_r = _Reader(source, table, "paper_reference")
+    ref_r.check_known(set(PAPER_REFERENCE_KEYS))
+    paper: dict[str, Any] = {}
+    for key in list(ref_r.table):
+        if key in MOTOR_VARIABLES:
+            stage = MOTOR_VARIABLES[key][0]
+            mid = ref_r.get(key, types=(int,), what="an integer motor id")
+            if mid not in catalog.ids(stage):
+                raise InputError(
+                    source,
+                    ref_r.name(key),
+                    mid,
+                    f"not a stage-{stage} motor of catalog {catalog.source} {catalog.ids(stage)}",
+                )
+            paper[key] = mid
+        else:
+            rng = VARIABLE_RANGES.get(key) or REFERENCE_RANGES[key]
+            paper[key] = ref_r.number(key, positive=False, rng=rng)
+    ref_r.finish()
+    return paper
+
+
 def _parse_constraints(source: str, table: Any, targets: str, mission: dict[str, float]):
     """Effective limits of the constraints that apply in the target mode.
 
@@ -773,16 +847,15 @@ def _parse_constraints(source: str, table: Any, targets: str, mission: dict[str,
     for c in active:
         if c.limit is None:
             continue
-        lo, hi = c.limit_range
         if c.limit in con_r.table:
-            limits[c.limit] = con_r.number(c.limit, lo=lo, hi=hi)
+            limits[c.limit] = con_r.number(c.limit, rng=c.limit_valid)
             sources[c.limit] = "case file"
         elif c.source == "mission":
             limits[c.limit] = derived[c.limit]
             sources[c.limit] = "mission"
             con_r.used.add(c.limit)
         else:
-            con_r.number(c.limit, lo=lo, hi=hi)  # raises: missing required field
+            con_r.number(c.limit, rng=c.limit_valid)  # raises: missing required field
     con_r.finish()
     h = mission["orbit_altitude"]
     for key in ("min_final_velocity", "min_final_altitude"):
@@ -817,16 +890,16 @@ def _parse_constraints(source: str, table: Any, targets: str, mission: dict[str,
 def load_case(path: str | Path) -> Case:
     """Load and validate a TOML case file.
 
+    The file must be a regular UTF-8 text file (a byte order mark is accepted) of at
+    most 1 MB (:func:`slv_mdao.data.textfile.read_text`).
+
     Raises
     ------
     InputError
         For a file that cannot be read or parsed, or any invalid field.
     """
     p = Path(path)
-    try:
-        text = p.read_text("utf-8")
-    except OSError as exc:
-        raise InputError(str(p), "file", str(p), f"cannot be read ({exc.strerror})") from None
+    text = read_text(p, "file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -41,8 +41,17 @@ from dataclasses import dataclass
 from typing import Any
 
 from slv_mdao.data.earth import R_EARTH, circular_speed
+from slv_mdao.data.ranges import Range
 
 TARGET_MODES = ("paper", "orbit")
+
+#: Admissible target altitude (m): C2's limit, O1's and O2's, and ``[mission]
+#: orbit_altitude``.
+ALTITUDE_RANGE = (8e4, 5e6)
+ALTITUDE_REASON = (
+    "above the 80 km edge of the sensible atmosphere (no orbit below), below 5,000 km "
+    "(small launchers serve low orbits)"
+)
 
 
 @dataclass(frozen=True)
@@ -79,7 +88,10 @@ class ConstraintSpec:
         ``ConstraintsComp`` input name of the limit when it differs from ``limit`` (a
         quantity of the same name exists).
     limit_range : tuple of float
-        Physically admissible limit (a value outside is a unit slip).
+        Physically admissible limit, both ends included (a value outside is a unit slip
+        or a typo; the message names the unit it looks like, :mod:`slv_mdao.data.ranges`).
+    limit_reason : str
+        The physical reason for ``limit_range`` (shown in ``docs/case-files.md``).
     default : float
         Default of the limit input (the paper's value).
     display : tuple of (str, float)
@@ -106,6 +118,7 @@ class ConstraintSpec:
     reference: str | None = None
     limit_input: str | None = None
     limit_range: tuple[float, float] = (0.0, float("inf"))
+    limit_reason: str = ""
     default: float = 1.0
     display: tuple[str, float] = ("", 1.0)
     catalog_attr: str | None = None
@@ -116,6 +129,12 @@ class ConstraintSpec:
     def limit_name(self) -> str | None:
         """Input name of the limit in ``ConstraintsComp``."""
         return self.limit_input or self.limit
+
+    @property
+    def limit_valid(self) -> Range:
+        """``limit_range`` as a :class:`~slv_mdao.data.ranges.Range` in ``limit_units``."""
+        lo, hi = self.limit_range
+        return Range(float(lo), float(hi), self.limit_units, self.limit_reason)
 
     @property
     def limit_units(self) -> str | None:
@@ -153,6 +172,10 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "mission",
         ("paper",),
         limit_range=(1e3, 2e4),
+        limit_reason=(
+            "final speed: circular LEO speeds are 7-8 km/s and escape 11 km/s; a few "
+            "km/s to 20 km/s"
+        ),
         default=7560.0,
         display=("m/s", 1.0),
         panel="velocity",
@@ -167,7 +190,8 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "min_final_altitude",
         "mission",
         ("paper",),
-        limit_range=(8e4, 5e6),
+        limit_range=ALTITUDE_RANGE,
+        limit_reason=ALTITUDE_REASON,
         default=600e3,
         display=("km", 1e-3),
         panel="altitude",
@@ -182,7 +206,8 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "min_perigee_altitude",
         "mission",
         ("orbit",),
-        limit_range=(8e4, 5e6),
+        limit_range=ALTITUDE_RANGE,
+        limit_reason=ALTITUDE_REASON,
         default=590e3,
         display=("km", 1e-3),
         panel="altitude",
@@ -198,7 +223,8 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "mission",
         ("orbit",),
         reference="semi_latus_rectum",
-        limit_range=(8e4, 5e6),
+        limit_range=ALTITUDE_RANGE,
+        limit_reason=ALTITUDE_REASON,
         default=610e3,
         display=("km", 1e-3),
         panel="altitude",
@@ -213,7 +239,10 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "max_axial_load_factor",
         "case",
         limit_input="max_axial_load_factor_limit",
-        limit_range=(1.0, 100.0),
+        limit_range=(1.0, 50.0),
+        limit_reason=(
+            "axial load factor: >= 1 (the vehicle must lift its weight); solid launchers reach 5-20"
+        ),
         default=14.0,
         panel="axial_load",
     ),
@@ -227,7 +256,8 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "max_normal_load_factor",
         "case",
         limit_input="max_normal_load_factor_limit",
-        limit_range=(0.01, 100.0),
+        limit_range=(0.01, 20.0),
+        limit_reason="lateral load factor: > 0 (0 forbids any turn); a few in practice",
         default=2.0,
         panel="normal_load",
     ),
@@ -241,7 +271,10 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "max_dynamic_pressure",
         "case",
         limit_input="max_dynamic_pressure_limit",
-        limit_range=(1e3, 1e7),
+        limit_range=(5e3, 1e6),
+        limit_reason=(
+            "dynamic pressure: launchers are built for 20-100 kPa; 1 MPa is beyond any airframe"
+        ),
         default=85e3,
         display=("kPa", 1e-3),
         panel="dynamic_pressure",
@@ -255,7 +288,8 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "Mach at pitch-over end",
         "max_pitchover_end_mach",
         "case",
-        limit_range=(0.05, 10.0),
+        limit_range=(0.05, 5.0),
+        limit_reason="Mach number at the end of the pitch-over: > 0, subsonic to a few",
         default=0.8,
     ),
     ConstraintSpec(
@@ -269,6 +303,7 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "mission",
         ("paper",),
         limit_range=(1e-3, 90.0),
+        limit_reason="tolerance on |flight-path angle|: > 0, at most 90 deg",
         default=0.2,
         display=("deg", 1.0),
     ),
@@ -283,6 +318,7 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "mission",
         ("orbit",),
         limit_range=(1e-5, 0.99),
+        limit_reason="eccentricity limit of a bound orbit: > 0 and below 1",
         default=0.01,
         optional=True,
     ),
@@ -321,7 +357,8 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "vehicle length",
         "max_vehicle_length",
         "case",
-        limit_range=(1.0, 200.0),
+        limit_range=(2.0, 120.0),
+        limit_reason="vehicle length: small launchers are 10-30 m; no launcher exceeds 120 m",
         default=18.0,
         display=("m", 1.0),
     ),
@@ -334,7 +371,8 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "stage-3 grain fineness",
         "max_grain_fineness",
         "case",
-        limit_range=(0.05, 100.0),
+        limit_range=(0.1, 20.0),
+        limit_reason="grain length / diameter: > 0, a few in practice",
         default=2.0,
     ),
     ConstraintSpec(
@@ -346,7 +384,8 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "stage-3 thrust/weight",
         "min_stage3_thrust_to_weight",
         "case",
-        limit_range=(0.01, 100.0),
+        limit_range=(0.05, 50.0),
+        limit_reason="stage-3 thrust / weight: > 0, of order one",
         default=1.8,
     ),
     ConstraintSpec(
@@ -359,7 +398,10 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "max_exit_diameter_ratio",
         "case",
         reference="motor_diameter",
-        limit_range=(0.05, 10.0),
+        limit_range=(0.05, 2.0),
+        limit_reason=(
+            "nozzle exit / case diameter: > 0; an exit twice the stage diameter cannot be housed"
+        ),
         default=0.9,
     ),
     ConstraintSpec(
@@ -371,7 +413,8 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         "stage-3 burn time",
         "max_burn_time",
         "case",
-        limit_range=(0.1, 1e4),
+        limit_range=(1.0, 1000.0),
+        limit_reason="stage-3 burn time: seconds to minutes; solid motors burn under 1,000 s",
         default=65.0,
         display=("s", 1.0),
     ),

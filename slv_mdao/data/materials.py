@@ -1,8 +1,16 @@
-"""Materials of the third-stage motor structure (``materials.toml``), loaded and validated."""
+"""Materials of the motor structure and the propellants, loaded and validated.
+
+``materials.toml`` holds the third-stage case, insulation and nozzle materials,
+``propellants.toml`` the propellants.
+
+Each numeric property is checked against the range of the model parameter it sets
+(:data:`slv_mdao.data.parameters.MATERIAL_RANGES` and ``PROPELLANT_RANGES``): the same
+range that a case's ``[parameters]`` or ``--set`` is checked against, so that a value
+refused on the command line cannot enter through a data file either.
+"""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from importlib import resources
 
@@ -11,14 +19,22 @@ try:  # Python 3.11+
 except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
 
+from slv_mdao.data.parameters import MATERIAL_RANGES, PROPELLANT_RANGES
+from slv_mdao.data.ranges import Range
 from slv_mdao.errors import InputError
 
 #: Material groups and the numeric properties each must have.
-REQUIRED = {
-    "case": ("density", "ultimate_strength", "yield_strength"),
-    "insulation": ("density", "erosion_rate"),
-    "nozzle": ("density", "erosion_rate"),
-}
+REQUIRED = {group: tuple(fields) for group, fields in MATERIAL_RANGES.items()}
+
+
+def _number(source: str, field: str, val: object, rng: Range) -> float:
+    """``val`` as a float in ``rng``, or an InputError naming ``field``."""
+    if not isinstance(val, (int, float)) or isinstance(val, bool):
+        raise InputError(source, field, val, "must be a number")
+    reason = rng.problem(float(val))
+    if reason:
+        raise InputError(source, field, val, reason)
+    return float(val)
 
 
 @dataclass(frozen=True)
@@ -50,20 +66,23 @@ def load_materials() -> dict[str, dict[str, Material]]:
             raise InputError(source, group, names, f"unknown group; expected {list(REQUIRED)}")
         out[group] = {}
         for name, props in names.items():
-            numeric = {}
-            for key in REQUIRED[group]:
-                val = props.get(key)
-                if not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
-                    raise InputError(
-                        source, f"{group}.{name}.{key}", val, "must be a positive finite number"
-                    )
-                numeric[key] = float(val)
+            numeric = {
+                key: _number(source, f"{group}.{name}.{key}", props.get(key), rng)
+                for key, rng in MATERIAL_RANGES[group].items()
+            }
+            if numeric.get("yield_strength", 0.0) > numeric.get("ultimate_strength", 1.0):
+                raise InputError(
+                    source,
+                    f"{group}.{name}.yield_strength",
+                    numeric["yield_strength"],
+                    "above the ultimate strength (a material yields before it breaks)",
+                )
             out[group][name] = Material(group, name, numeric, str(props.get("note", "")))
     return out
 
 
 #: Numeric fields a propellant entry must have (SI units).
-PROPELLANT_FIELDS = ("gas_constant", "chamber_temperature", "specific_heat_ratio", "density")
+PROPELLANT_FIELDS = tuple(PROPELLANT_RANGES)
 
 
 def load_propellants() -> dict[str, dict[str, float]]:
@@ -78,17 +97,10 @@ def load_propellants() -> dict[str, dict[str, float]]:
     raw = tomllib.loads(resources.files("slv_mdao.data").joinpath("propellants.toml").read_text())
     out: dict[str, dict[str, float]] = {}
     for name, props in raw.items():
-        vals = {}
-        for key in PROPELLANT_FIELDS:
-            val = props.get(key)
-            if not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
-                raise InputError(source, f"{name}.{key}", val, "must be a positive finite number")
-            vals[key] = float(val)
-        if vals["specific_heat_ratio"] <= 1.0:
-            raise InputError(
-                source, f"{name}.specific_heat_ratio", vals["specific_heat_ratio"], "must exceed 1"
-            )
-        out[name] = vals
+        out[name] = {
+            key: _number(source, f"{name}.{key}", props.get(key), rng)
+            for key, rng in PROPELLANT_RANGES.items()
+        }
     return out
 
 
