@@ -109,8 +109,10 @@ PARAMETER_RANGES: dict[str, Range] = {
         1.0,
         4.0,
         None,
-        "ellipsoidal dome a/b: 1 is a hemisphere, 2 the standard 2:1 head; "
-        "flatter than 4:1 domes do not carry pressure efficiently",
+        "ellipsoidal dome a/b: above 1 (the oblate head of the structure model; its "
+        "area formula has the hemisphere a/b = 1 only as a limit), 2 the standard 2:1 "
+        "head; flatter than 4:1 domes do not carry pressure efficiently",
+        lo_open=True,
     ),
     "skirt_length_ratio": _r(
         0.0,

@@ -132,12 +132,14 @@ def unit_slip(value: float, rng: Range) -> str | None:
         return None
     units = f" {rng.units}" if rng.units else ""
     slips = rng.slips if rng.slips is not None else UNIT_SLIPS.get(rng.units)
-    for label, size in slips or ():
-        fixed = value * size
-        if fixed in rng:
-            if label == "%":
-                return f"looks like a percentage ({value:g} % = {fixed:g})"
-            return f"looks like {label} ({value:g} {label} = {fixed:g}{units})"
+    fits = [(label, value * size) for label, size in slips or () if value * size in rng]
+    if fits:
+        # more than one may fit (1520 for a strength in Pa: bar or MPa); the likeliest
+        # lands nearest the middle of the range, on a log scale
+        label, fixed = min(fits, key=lambda f: abs(math.log(abs(f[1]) / _middle(rng))))
+        if label == "%":
+            return f"looks like a percentage ({value:g} % = {fixed:g})"
+        return f"looks like {label} ({value:g} {label} = {fixed:g}{units})"
     if slips is None:
         for fixed, how in (
             (value / GENERIC_FACTOR, f"{value:g} / 1000"),
@@ -146,6 +148,15 @@ def unit_slip(value: float, rng: Range) -> str | None:
             if fixed in rng:
                 return f"looks like a factor of 1000 off ({how} = {fixed:g}{units})"
     return None
+
+
+def _middle(rng: Range) -> float:
+    """A typical magnitude of ``rng``: the geometric mean of its ends, when it has one."""
+    if rng.lo > 0.0 and math.isfinite(rng.hi):
+        return math.sqrt(rng.lo * rng.hi)
+    if math.isfinite(rng.hi):
+        return 0.5 * (max(rng.lo, 0.0) + rng.hi)
+    return max(abs(rng.lo), 1.0) * 10.0
 
 
 #: Longest piece of a user's file echoed in a message.
