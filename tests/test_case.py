@@ -147,3 +147,32 @@ def test_every_shipped_case_loads():
     for f in sorted(PAPER_CASE.parent.glob("*.toml")):
         case = load_case(f)
         build_problem(case)  # parameters are checked against the model too
+
+
+def test_docs_range_tables_are_the_scripts_output():
+    """docs/case-files.md holds exactly what docs/tools/input_ranges.py prints."""
+    import runpy
+
+    root = PAPER_CASE.parents[1]
+    tool = runpy.run_path(str(root / "docs" / "tools" / "input_ranges.py"))
+    doc = (root / "docs" / "case-files.md").read_text()
+    begin, end = tool["BEGIN"], tool["END"]
+    assert doc.count(begin) == 1 and doc.count(end) == 1
+    block = doc[doc.index(begin) + len(begin) : doc.index(end)]
+    assert block == "\n" + tool["render"](), "run docs/tools/input_ranges.py and paste it"
+
+
+def test_parameter_ranges_checked_at_load_and_for_overrides(tmp_path, paper_case):
+    line = "max_pressure_factor = 1.1"
+    with pytest.raises(InputError, match="parameters.specific_heat_ratio' = 1.0: is not phys"):
+        load_case(write(tmp_path, TEXT.replace(line, line + "\nspecific_heat_ratio = 1.0")))
+    with pytest.raises(InputError, match="--set nozzle_half_angle' = '0'"):
+        paper_case.with_overrides({"nozzle_half_angle": "0"})
+    case = paper_case.with_overrides({"safety_factor": "1.5", "dome_axis_ratio": "1.5"})
+    assert case.parameters["safety_factor"] == 1.5 and case.parameters["dome_axis_ratio"] == 1.5
+
+
+def test_paper_reference_is_kept_validated(paper_case):
+    ref = paper_case.paper_reference
+    assert ref["stage1_motor"] == 12 and ref["stage2_motor"] == 22
+    assert ref["gross_mass"] == 23530.0 and ref["motor_length"] == 0.90

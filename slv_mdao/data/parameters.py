@@ -230,8 +230,8 @@ PARAMETER_RANGES: dict[str, Range] = {
         0.0,
         1.0,
         None,
-        "diameter of the nose's spherical cap / fairing diameter: 0 (sharp) to 1 (hemisphere)",
-        hi_open=True,
+        "diameter of the nose's spherical cap / fairing diameter: 0 (a sharp ogive) to 1 "
+        "(a hemisphere)",
     ),
     "transition_half_angle": _r(
         0.0,
