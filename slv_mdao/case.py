@@ -220,8 +220,9 @@ class Case:
         ``NAME`` is a design variable (its initial value, within its bounds),
         ``stage1_motor``/``stage2_motor`` (a candidate's catalog id), a ``[mission]`` field
         (``orbit_altitude``: the mission's targets follow), a ``[constraints]`` limit, or
-        any parameter of the model (a free input such as ``safety_factor``; unknown names
-        are reported when the problem is built). The override is written into the case's
+        any parameter of the model (a free input such as ``safety_factor``, checked against
+        its valid range as in ``[parameters]``; unknown names are reported when the problem
+        is built). The override is written into the case's
         document, which is validated again as a whole, so that the resolved case is what
         every path (workers, run folders, reports) sees.
         """
