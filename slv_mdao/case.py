@@ -104,6 +104,12 @@ MODEL_OPTIONS: dict[str, tuple | None] = {
     "nozzle_material": None,  # checked against materials.toml
     "propellant": None,  # checked against propellants.toml
 }
+#: Why a ``module:Class`` objective is refused without ``--allow-import``.
+IMPORT_REFUSED = (
+    "names a Python module to import, whose code would run; pass --allow-import "
+    "(allow_import=True in Python) if you trust that module"
+)
+
 MODEL_DEFAULTS = {
     "atmosphere": "us1976",
     "gravity": "inverse_square",
@@ -127,6 +133,14 @@ class Variable:
     initial: float
     units: str | None
     desc: str
+
+
+#: The smallest value of each ``[optimizer]`` setting (and of its flag ``--pop``, ``--gen``,
+#: ``--seed``; ``enumerate --seed`` too): a GA mates two parents, so a population has two
+#: members at least; a run spends one generation at least (for ``PairNichingGA`` too,
+#: whose budget of ``pop_size * generations`` evaluations then covers the initial
+#: population); a seed is a non-negative integer (numpy's generators refuse others).
+OPTIMIZER_MINIMUMS: dict[str, int] = {"pop_size": 2, "generations": 1, "seed": 0}
 
 
 @dataclass(frozen=True)
@@ -171,6 +185,10 @@ class Case:
     document: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
     #: overrides applied to the case file, in order (``NAME=VALUE``), for the record
     overrides: tuple[str, ...] = ()
+    #: whether a ``module:Class`` objective may be imported (``--allow-import``): the
+    #: user's decision, never read from a file; every copy (``with_*``, the workers of
+    #: ``enumerate``, ``build_problem``) keeps it (``docs/security.md``)
+    allow_import: bool = False
 
     def motor_index(self, slot: str, motor_id: int) -> int:
         """0-based index of catalog ``motor_id`` in the ordered candidates of ``slot``."""
@@ -238,7 +256,7 @@ class Case:
                 doc.setdefault("parameters", {})[name] = val
                 cli_params.add(name)
         try:
-            case = parse_case(doc, self.source)
+            case = parse_case(doc, self.source, allow_import=self.allow_import)
         except InputError as exc:
             raise InputError("command line", fld, text, f"{exc.field}: {exc.reason}") from None
         sources = dict(case.limit_sources)
@@ -268,7 +286,7 @@ class Case:
             stage = MOTOR_VARIABLES[slot][0]
             doc["catalog"][f"stage{stage}_candidates"] = [int(m) for m in mids]
             doc["design"][slot] = int(mids[0])
-        case = parse_case(doc, self.source)
+        case = parse_case(doc, self.source, allow_import=self.allow_import)
         return replace(
             case,
             cli_parameters=self.cli_parameters,
@@ -306,7 +324,7 @@ class Case:
             else:
                 doc.setdefault("optimizer", {})[key] = val
             try:
-                new = parse_case(doc, case.source)
+                new = parse_case(doc, case.source, allow_import=case.allow_import)
             except InputError as exc:
                 raise InputError("command line", flags[key], val, exc.reason) from None
             case = replace(
@@ -464,7 +482,9 @@ def _physical_variable_range(name: str) -> tuple[float, float]:
     }[name]
 
 
-def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
+def parse_case(
+    data: dict, source: str, base_dir: Path | None = None, allow_import: bool = False
+) -> Case:
     """Validate a parsed TOML document into a :class:`Case`.
 
     Parameters
@@ -475,6 +495,10 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
         Name for error messages (usually the file path).
     base_dir : Path or None
         Folder against which a relative catalog path is resolved.
+    allow_import : bool
+        Accept an ``[objective] name = "module:Class"``, whose module is imported (its code
+        runs) when the model is built. Off by default: a case file is data, and only the
+        user may decide to run code it names (``--allow-import``, ``docs/security.md``).
 
     Raises
     ------
@@ -506,7 +530,7 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
     constraints, limit_sources, active = _parse_constraints(
         source, top.get("constraints"), targets, mission
     )
-    objective = _parse_objective(source, top.get("objective", {"name": "gross_mass"}))
+    objective = _parse_objective(source, top.get("objective", {"name": "gross_mass"}), allow_import)
     model = _parse_model(source, top.get("model", {}))
     par_r = _Reader(source, top.get("parameters", {}), "parameters")
     parameters = {key: par_r.number(key, positive=False, lo=0.0) for key in list(par_r.table)}
@@ -533,6 +557,7 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
         limit_sources=limit_sources,
         constraint_names=tuple(c.output for c in active),
         document=document,
+        allow_import=allow_import,
     )
 
 
@@ -676,10 +701,20 @@ def _parse_variables(source: str, table: Any) -> dict[str, Variable]:
     return variables
 
 
-def _parse_objective(source: str, table: Any) -> str:
-    """``[objective] name``: a built-in, a registered plug-in or ``module:Class``."""
+def _parse_objective(source: str, table: Any, allow_import: bool = False) -> str:
+    """``[objective] name``: a built-in, a registered plug-in or ``module:Class``.
+
+    A ``module:Class`` is accepted only with ``allow_import``: importing a module runs its
+    code, and a case file (or a run folder's ``case.toml``) may come from anyone. Built-in
+    objectives and those registered under the ``slv_mdao.objectives`` entry point belong
+    to installed packages, which the user trusts already. The import itself happens when
+    the model is built (:func:`slv_mdao.objectives.load_objective_class`, which checks
+    the decision again).
+    """
     obj_r = _Reader(source, table, "objective")
     objective = obj_r.get("name", "gross_mass", (str,), "a string")
+    if ":" in objective and not allow_import:
+        raise InputError(source, "objective.name", objective, IMPORT_REFUSED)
     if objective not in BUILTIN_OBJECTIVES and ":" not in objective:
         if objective not in registered_objectives():
             raise InputError(
@@ -725,16 +760,21 @@ def _parse_model(source: str, table: Any) -> dict[str, Any]:
 
 
 def _parse_optimizer(source: str, table: Any) -> OptimizerSettings:
-    """``[optimizer]``: the algorithm and its budget."""
+    """``[optimizer]``: the algorithm and its budget, each at least its minimum.
+
+    The minima are :data:`OPTIMIZER_MINIMUMS`, which the command-line flags share.
+    """
     opt_r = _Reader(source, table, "optimizer")
     algorithm = opt_r.get("algorithm", "MixedVariableGA", (str,), "a string")
     if algorithm not in ALGORITHMS:
         raise InputError(source, "optimizer.algorithm", algorithm, f"must be one of {ALGORITHMS}")
+    defaults = OptimizerSettings()
     optimizer = OptimizerSettings(
         algorithm=algorithm,
-        pop_size=opt_r.integer("pop_size", 100, lo=2),
-        generations=opt_r.integer("generations", 200, lo=1),
-        seed=opt_r.integer("seed", 1, lo=0),
+        **{
+            key: opt_r.integer(key, getattr(defaults, key), lo=lo)
+            for key, lo in OPTIMIZER_MINIMUMS.items()
+        },
     )
     opt_r.finish()
     return optimizer
@@ -814,8 +854,15 @@ def _parse_constraints(source: str, table: Any, targets: str, mission: dict[str,
     return limits, sources, active
 
 
-def load_case(path: str | Path) -> Case:
+def load_case(path: str | Path, allow_import: bool = False) -> Case:
     """Load and validate a TOML case file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The case file.
+    allow_import : bool
+        Accept a ``module:Class`` objective (see :func:`parse_case`).
 
     Raises
     ------
@@ -831,4 +878,4 @@ def load_case(path: str | Path) -> Case:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(str(p), "toml", str(exc).split("\n")[0], "not valid TOML") from None
-    return parse_case(data, str(p), p.parent)
+    return parse_case(data, str(p), p.parent, allow_import=allow_import)

@@ -1,7 +1,10 @@
 """Command-line interface: ``slv-mdao evaluate | optimize | enumerate | aero | n2 | report``.
 
-Bad input (a malformed case file, an unknown motor id, reversed bounds, a non-finite value)
-prints one line naming the field and the value and exits with code 2, without a traceback.
+Bad input (a malformed case file, an unknown motor id, reversed bounds, a non-finite value,
+a flag out of range, an output path that cannot be written, a run folder that is not one)
+prints one line naming the field or flag and the value and exits with code 2, without a
+traceback, before any work starts. Nothing from a case file or a run folder runs as code:
+a ``module:Class`` objective needs ``--allow-import`` (``docs/security.md``).
 """
 
 from __future__ import annotations
@@ -14,6 +17,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from slv_mdao.cli.checks import (
+    check_input_folder,
+    check_output_file,
+    check_output_folder,
+    image_suffixes,
+)
 from slv_mdao.errors import InputError
 
 EXIT_INPUT_ERROR = 2  # also slv_mdao.optimization.runfolder.EXIT_INPUT_ERROR
@@ -37,7 +46,7 @@ def _load(args: argparse.Namespace):
     """
     from slv_mdao.case import load_case
 
-    case = load_case(args.case)
+    case = load_case(args.case, allow_import=args.allow_import)
     sets = _parse_sets(getattr(args, "set", None))
     if sets:
         case = case.with_overrides(sets)
@@ -133,6 +142,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     """``evaluate``: run the model once at the case's initial design."""
     from slv_mdao.model.results import evaluate, json_safe, timeseries_of
 
+    if args.timeseries:
+        check_output_file(args.timeseries, "--timeseries")
     case = _load(args)
     prob, res = evaluate(case)
     if args.timeseries:
@@ -151,6 +162,8 @@ def cmd_aero(args: argparse.Namespace) -> int:
     from slv_mdao.aerodynamics.tables_report import format_tables, plot_tables
     from slv_mdao.model.results import evaluate
 
+    if args.plot:
+        check_output_file(args.plot, "--plot", image_suffixes())
     case = _load(args)
     prob, _ = evaluate(case)
     mach = prob.model.trajectory.aero.options["mach"]
@@ -170,6 +183,7 @@ def cmd_n2(args: argparse.Namespace) -> int:
 
     from slv_mdao.model.problem import build_problem
 
+    check_output_file(args.out, "--out", (".html",))
     case = _load(args)
     prob = build_problem(case)
     prob.final_setup()
@@ -202,11 +216,19 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                 getattr(args, flag.lstrip("-"), True),
                 "not with --resume (the run continues with its own case and settings)",
             )
-        result = resume(args.resume, progress=not args.quiet, command=_command_line(args))
-        case = load_case(Path(args.resume) / CASE_FILE)
+        folder = check_input_folder(args.resume, "--resume")
+        result = resume(
+            folder,
+            progress=not args.quiet,
+            command=_command_line(args),
+            allow_import=args.allow_import,
+        )
+        case = load_case(folder / CASE_FILE, allow_import=args.allow_import)
     else:
         if args.case is None:
             raise InputError("command line", "case", None, "a case file or --resume RUN_DIR")
+        if args.out is not None:
+            check_output_folder(args.out, "--out")
         case = _load(args)
         result = optimize(
             case,
@@ -217,7 +239,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
         )
     if not args.no_report:
-        write_report(Path(result["out_dir"]))
+        write_report(Path(result["out_dir"]), allow_import=args.allow_import)
     print(format_summary(result, case))
     return 0 if result.get("best") is not None else 1
 
@@ -240,10 +262,15 @@ def cmd_enumerate(args: argparse.Namespace) -> int:
         from slv_mdao.names import CASE_FILE
         from slv_mdao.optimization.runfolder import read_settings
 
-        folder = Path(args.resume)
+        folder = check_input_folder(args.resume, "--resume")
         st = read_settings(folder)
         if st is None or st.get("command_kind") != "enumerate":
             raise InputError("command line", "--resume", str(folder), "holds no certificate")
+        missing = [k for k in ("seed", "starts_per_pair", "maxiter", "ga_budget") if k not in st]
+        if missing:
+            raise InputError(
+                "command line", "--resume", str(folder), f"run.json has no {missing[0]}"
+            )
         for flag, val in (("case", args.case), ("--out", args.out), ("--set", args.set)):
             if val:
                 raise InputError(
@@ -252,7 +279,8 @@ def cmd_enumerate(args: argparse.Namespace) -> int:
         if args.objective or args.overwrite:
             flag = "--objective" if args.objective else "--overwrite"
             raise InputError("command line", flag, True, "not with --resume")
-        case = load_case(folder / CASE_FILE)  # the effective case of the certificate
+        # the effective case of the certificate: the folder's own case.toml
+        case = load_case(folder / CASE_FILE, allow_import=args.allow_import)
         kwargs = {
             "out_dir": folder,
             "seed": st["seed"],
@@ -265,6 +293,8 @@ def cmd_enumerate(args: argparse.Namespace) -> int:
     else:
         if args.case is None:
             raise InputError("command line", "case", None, "a case file or --resume DIR is needed")
+        if args.out is not None:
+            check_output_folder(args.out, "--out")
         case = _load(args)
         kwargs = {
             "out_dir": args.out,
@@ -286,17 +316,41 @@ def cmd_report(args: argparse.Namespace) -> int:
     from slv_mdao.post.report import write_report
 
     path = write_report(
-        Path(args.run_dir),
+        check_input_folder(args.run_dir, "run_dir"),
         svg=args.svg,
-        certificate=Path(args.certificate) if args.certificate else None,
+        certificate=Path(args.certificate).expanduser() if args.certificate else None,
+        allow_import=args.allow_import,
     )
     print(f"wrote {path}")
     return 0
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose errors are one line on stderr and exit code 2.
+
+    argparse prints the usage and then the error (two lines or more); the house rule for
+    bad input is one line naming the flag and the value, and ``--help`` has the usage.
+    """
+
+    def error(self, message: str):
+        """Print ``slv-mdao: error: MESSAGE (see PROG --help)`` and exit with code 2."""
+        self.exit(EXIT_INPUT_ERROR, f"slv-mdao: error: {message} (see {self.prog} --help)\n")
+
+
+#: Help of ``--allow-import`` (every command that loads a case file or a run folder).
+ALLOW_IMPORT_HELP = (
+    "import the module of a 'module:Class' objective named in the case file (or the run "
+    "folder's case.toml): its code runs; only for a module you trust (docs/security.md)"
+)
+
+
+def _allow_import(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--allow-import", action="store_true", help=ALLOW_IMPORT_HELP)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``slv-mdao``."""
-    p = argparse.ArgumentParser(prog="slv-mdao", description=__doc__.splitlines()[0])
+    p = _OneLineParser(prog="slv-mdao", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
     def case_cmd(name: str, help_: str, optional: bool = False) -> argparse.ArgumentParser:
@@ -311,6 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
             metavar="NAME=VALUE",
             help="override an initial design value or a parameter",
         )
+        _allow_import(sp)
         return sp
 
     ev = case_cmd("evaluate", "run the model once at the case's initial design")
@@ -348,6 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     en = sub.add_parser("enumerate", help="optimize every admissible motor pair: the certificate")
     en.add_argument("case", nargs="?", help="case file (TOML); not with --resume")
+    _allow_import(en)
     en.add_argument(
         "--set",
         action="append",
@@ -388,16 +444,19 @@ def build_parser() -> argparse.ArgumentParser:
     en.set_defaults(func=cmd_enumerate)
 
     ae = case_cmd("aero", "print (and plot) the aerodynamic tables of the case's vehicle")
-    ae.add_argument("--plot", metavar="FILE.png", help="save a figure of the tables")
+    ae.add_argument(
+        "--plot", metavar="FILE.png", help="save a figure of the tables (png, svg, pdf, ...)"
+    )
     ae.set_defaults(func=cmd_aero)
 
     n2 = case_cmd("n2", "write the N2 diagram of the model")
-    n2.add_argument("--out", default="n2.html", help="output HTML file")
+    n2.add_argument("--out", default="n2.html", help="output HTML file (.html)")
     n2.set_defaults(func=cmd_n2)
 
     rp = sub.add_parser("report", help="figures and report.md of a run folder")
     rp.add_argument("run_dir", help="run folder written by optimize")
     rp.add_argument("--svg", action="store_true", help="also write SVG figures")
+    _allow_import(rp)
     rp.add_argument(
         "--certificate",
         metavar="certificate.json",

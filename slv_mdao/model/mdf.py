@@ -29,7 +29,11 @@ from slv_mdao.mass.motor_structure_comp import MotorStructureComp
 from slv_mdao.mass.vehicle_length_comp import VehicleLengthComp
 from slv_mdao.mass.vehicle_mass_comp import VehicleMassComp
 from slv_mdao.names import MOTOR_SLOTS, motor_index_name
-from slv_mdao.objectives import BUILTIN_OBJECTIVE_OUTPUTS, load_objective_class
+from slv_mdao.objectives import (
+    BUILTIN_OBJECTIVE_OUTPUTS,
+    check_objective_outputs,
+    load_objective_class,
+)
 from slv_mdao.objectives.cost_comp import CostComp
 from slv_mdao.objectives.development_time_comp import DevelopmentTimeComp
 from slv_mdao.propulsion.catalog_motor_comp import CatalogMotorComp
@@ -112,7 +116,9 @@ class LaunchVehicleMDF(om.Group):
         #: the objective this model minimizes (results read it from here)
         self.objective_name = objective
         if objective not in BUILTIN_OBJECTIVE_OUTPUTS:
-            self.add_subsystem("user_objective", load_objective_class(objective)(), promotes=["*"])
+            # imported only if the case allows it (the case parser refused it otherwise)
+            cls = load_objective_class(objective, case.allow_import, case.source)
+            self.add_subsystem("user_objective", cls(), promotes=["*"])
 
         for s in ("stage1", "stage2"):
             for out, targets in _CATALOG_LINKS.items():
@@ -125,3 +131,10 @@ class LaunchVehicleMDF(om.Group):
         self.connect("burn_time", "stage3_burn_time")
         self.connect("exit_area", "stage3_exit_area")
         self.connect("outer_diameter", "stage3_outer_diameter")
+
+    def configure(self) -> None:
+        """Check that a user objective component has the ``objective`` output."""
+        if self.objective_name not in BUILTIN_OBJECTIVE_OUTPUTS:
+            check_objective_outputs(
+                self.user_objective, self.objective_name, self.options["case"].source
+            )

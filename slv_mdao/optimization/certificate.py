@@ -42,12 +42,20 @@ from typing import Any
 
 import numpy as np
 
-from slv_mdao.case import Case
+from slv_mdao.case import OPTIMIZER_MINIMUMS, Case
 from slv_mdao.data.constraints import BY_OUTPUT, catalog_margins
 from slv_mdao.errors import InputError
 from slv_mdao.feasibility import FEASIBILITY_TOL, is_feasible, max_violation
 from slv_mdao.names import CASE_FILE, CERTIFICATE_FILE, MOTOR_SLOTS, PAIR_RESULT_FILE, PAIRS_DIR
-from slv_mdao.optimization.run import format_duration
+from slv_mdao.optimization.run import (
+    EVALUATION_TIME_S,
+    PROCESS_MEMORY_B,
+    RECORDED_CASE_B,
+    ResourceEstimate,
+    check_objective,
+    check_resources,
+    format_duration,
+)
 from slv_mdao.optimization.runfolder import (
     RunInterrupted,
     claim_folder,
@@ -56,6 +64,61 @@ from slv_mdao.optimization.runfolder import (
     write_json_atomic,
     write_settings,
 )
+
+#: The smallest value of each setting of ``enumerate``: argument -> (flag, minimum). A pair
+#: runs in one process; SLSQP needs one start (the case's initial design is the first) and
+#: one iteration; a GA screening of 0 evaluations is none; the seed is the GA's.
+ENUMERATE_MINIMUMS: dict[str, tuple[str, int]] = {
+    "seed": ("--seed", OPTIMIZER_MINIMUMS["seed"]),
+    "workers": ("--workers", 1),
+    "n_starts": ("--starts", 1),
+    "maxiter": ("--maxiter", 1),
+    "ga_budget": ("--ga-budget", 0),
+}
+#: Evaluations of one SLSQP start of a pair to convergence with central finite-difference
+#: totals (measured on the paper case: about 3,000); a start of few iterations spends at
+#: most ``2 * maxiter`` iterations (it is resumed once) of ``2 * 13 + 2`` evaluations.
+SLSQP_START_EVALUATIONS = 3000
+
+
+def check_enumerate_settings(**settings: Any) -> None:
+    """Refuse a setting of ``enumerate`` below its minimum (:data:`ENUMERATE_MINIMUMS`).
+
+    Raises
+    ------
+    InputError
+        Naming the flag and the value.
+    """
+    for key, val in settings.items():
+        flag, lo = ENUMERATE_MINIMUMS[key]
+        if not isinstance(val, int) or isinstance(val, bool):
+            raise InputError("command line", flag, val, "must be an integer")
+        if val < lo:
+            raise InputError("command line", flag, val, f"must be >= {lo}")
+
+
+def estimate_certificate(
+    case: Case, workers: int, n_starts: int, maxiter: int, ga_budget: int, pairs: int | None = None
+) -> ResourceEstimate:
+    """The resources of a certificate (constants of :mod:`slv_mdao.optimization.run`).
+
+    Every admissible pair runs ``n_starts`` SLSQP starts (one more after a GA screening),
+    each at most :data:`SLSQP_START_EVALUATIONS` evaluations, plus ``ga_budget``; the
+    pairs share ``min(workers, pairs, cores)`` cores; each worker is one more process.
+    """
+    if pairs is None:
+        pairs = len(admissible_pairs(case)[0])
+    n_vars = len(case.variables)
+    per_start = min(SLSQP_START_EVALUATIONS, 2 * maxiter * (2 * n_vars + 2))
+    ga = max(ga_budget, 40) + 1 if ga_budget > 0 else 0  # the screening's population is 40
+    per_pair = (n_starts + (1 if ga_budget > 0 else 0)) * per_start + ga
+    n = pairs * per_pair
+    procs = min(workers, max(pairs, 1))
+    cores = min(procs, os.cpu_count() or 1)
+    memory = (1 + (procs if procs > 1 else 0)) * PROCESS_MEMORY_B
+    return ResourceEstimate(
+        n, memory, n * EVALUATION_TIME_S / max(cores, 1), pairs * ga * RECORDED_CASE_B
+    )
 
 
 def admissible_pairs(case: Case) -> tuple[list[tuple[int, int]], list[dict[str, Any]]]:
@@ -115,6 +178,7 @@ def _ga_start(
         progress=False,
         overwrite=True,  # a pair started again (enumerate --resume) replaces its screening
         handle_signals=False,  # the parent process decides when a certificate stops
+        check_budget=False,  # the certificate was estimated as a whole
     )
     point = (res["best"] or res["final_point"])["design"]
     return {n: point[n] for n in base.variables}, int(res["evaluations"])
@@ -269,13 +333,27 @@ def enumerate_pairs(
     Raises
     ------
     InputError
-        A folder in use, a non-empty folder without ``overwrite``/``resume``, settings
-        that differ from those of the certificate being resumed.
+        A setting below its minimum (:data:`ENUMERATE_MINIMUMS`), an objective that cannot
+        be loaded, a certificate too large for the machine, a folder in use, a non-empty
+        folder without ``overwrite``/``resume``, settings that differ from those of the
+        certificate being resumed.
     RunInterrupted
         SIGINT/SIGTERM; the partial certificate is written first (its ``result``).
     """
+    check_enumerate_settings(
+        seed=seed, workers=workers, n_starts=n_starts, maxiter=maxiter, ga_budget=ga_budget
+    )
     stem = Path(case.source).stem
     out = Path(out_dir) if out_dir else Path("runs") / f"{stem}-enumerate-s{seed}"
+    if out.exists() and not out.is_dir():
+        raise InputError("command line", "--out", str(out), "is a file, not a folder")
+    check_objective(case)
+    check_resources(
+        estimate_certificate(case, workers, n_starts, maxiter, ga_budget),
+        ("--workers", workers),
+        ("--ga-budget", ga_budget),
+        out,
+    )
     settings = {
         "command_kind": "enumerate",
         "case": case.source,

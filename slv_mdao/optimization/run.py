@@ -27,7 +27,7 @@ from slv_mdao.errors import InputError
 from slv_mdao.model.problem import OBJECTIVE_REF, build_problem, objective_output
 from slv_mdao.model.results import json_safe, results_of
 from slv_mdao.names import (
-    ALGORITHMS,
+    BUILTIN_OBJECTIVE_OUTPUTS,
     CASE_FILE,
     RECORDER_FILE,
     REPLAY_SOURCE_FILE,
@@ -40,6 +40,7 @@ from slv_mdao.optimization.runfolder import (
     ResumeMismatch,
     RunStopped,
     StopOnSignal,
+    check_recorder,
     claim_folder,
     default_run_dir,
     package_versions,
@@ -125,6 +126,159 @@ def evaluation_budget(pop_size: int, generations: int) -> int:
     return pop_size * generations
 
 
+#: Wall time of one model evaluation of the paper case on one core: 2.5 ms in the
+#: paper-size run of ``docs/benchmarks.md``, rounded up to 3 ms for a loaded machine.
+EVALUATION_TIME_S = 3.0e-3
+#: pymoo's duplicate elimination of mixed variables compares every offspring with every
+#: member and with the other offspring, one Python call per pair: measured 1.6 us a
+#: pair, about ``pop_size**2`` pairs a generation (pop 500 to 2,000). It dominates the
+#: wall time above a population of a few thousand.
+DUPLICATE_CHECK_TIME_S = 1.6e-6
+#: Memory of one process with the model built and flown (maximum RSS of a 10 x 3 run of
+#: the paper case: 245 MB, rounded up).
+PROCESS_MEMORY_B = 250.0e6
+#: Memory per member of the GA's population: the survivors, the offspring and their merge,
+#: each a pymoo ``Individual`` with a dict of 15 variables (maximum RSS of a 3,000 x 3 run
+#: of the paper case, minus the 10 x 3 one: 12 kB a member).
+INDIVIDUAL_MEMORY_B = 12.0e3
+#: Disk per recorded case in ``cases.sqlite`` (19.8 MB for the 9,001 cases of that run).
+RECORDED_CASE_B = 2.2e3
+#: A run whose memory estimate exceeds this fraction of the machine's RAM is refused:
+#: past it, the machine swaps (or the kernel kills the run) long before the run ends.
+MEMORY_FRACTION = 0.5
+#: A run estimated to take longer than this gets a one-line warning before it starts.
+LONG_RUN_S = 6 * 3600.0
+
+
+def machine_memory() -> float | None:
+    """The machine's physical memory in bytes (``None`` where the system does not say)."""
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+@dataclasses.dataclass(frozen=True)
+class ResourceEstimate:
+    """What a run will need, estimated before it starts (constants of this module).
+
+    Attributes
+    ----------
+    evaluations : int
+        Model evaluations.
+    memory_b : float
+        Peak memory, bytes (every process of the run).
+    wall_s : float
+        Wall time, seconds.
+    disk_b : float
+        Recorder files, bytes.
+    """
+
+    evaluations: int
+    memory_b: float
+    wall_s: float
+    disk_b: float
+
+    def describe(self) -> str:
+        """``1.2e+06 evaluations, about 1h02m, 1.3 GB of memory, 2.6 GB of recorder``."""
+        return (
+            f"{self.evaluations:,} evaluations, about {format_duration(self.wall_s)}, "
+            f"{self.memory_b / 1e9:.3g} GB of memory, {self.disk_b / 1e9:.3g} GB of recorder"
+        )
+
+
+def estimate_run(pop_size: int, generations: int) -> ResourceEstimate:
+    """The resources of a GA run of ``pop_size`` x ``generations`` on the paper's model.
+
+    Time: the evaluations at :data:`EVALUATION_TIME_S` each, plus pymoo's duplicate checks
+    (:data:`DUPLICATE_CHECK_TIME_S` per pair of members, ``pop_size**2`` pairs a
+    generation). Memory: one process (:data:`PROCESS_MEMORY_B`) plus
+    :data:`INDIVIDUAL_MEMORY_B` per member. Disk: :data:`RECORDED_CASE_B` per case.
+    """
+    n = evaluation_budget(pop_size, generations) + 1
+    wall = n * EVALUATION_TIME_S + generations * float(pop_size) ** 2 * DUPLICATE_CHECK_TIME_S
+    memory = PROCESS_MEMORY_B + pop_size * INDIVIDUAL_MEMORY_B
+    return ResourceEstimate(n, memory, wall, n * RECORDED_CASE_B)
+
+
+def check_resources(
+    est: ResourceEstimate,
+    memory_flag: tuple[str, Any],
+    disk_flag: tuple[str, Any] | None = None,
+    out_dir: str | Path | None = None,
+    stream=None,
+) -> None:
+    """Refuse a run that cannot fit the machine; warn about a long one.
+
+    Parameters
+    ----------
+    est : ResourceEstimate
+        The run's estimate.
+    memory_flag : (str, value)
+        The setting that drives the memory (``("--pop", 100000)``), for the message.
+    disk_flag : (str, value) or None
+        The setting that drives the recorder's size, for the message.
+    out_dir : path or None
+        The run folder (its nearest existing parent is asked for free space).
+    stream : file or None
+        Where the warning goes (default: standard error).
+
+    Raises
+    ------
+    InputError
+        The memory estimate exceeds :data:`MEMORY_FRACTION` of the machine's RAM, or the
+        recorder would not fit the free disk space.
+    """
+    ram = machine_memory()
+    if ram is not None and est.memory_b > MEMORY_FRACTION * ram:
+        raise InputError(
+            "command line",
+            memory_flag[0],
+            memory_flag[1],
+            f"the run would need about {est.memory_b / 1e9:.3g} GB of memory, more than "
+            f"{MEMORY_FRACTION:.0%} of this machine's {ram / 1e9:.3g} GB ({est.describe()})",
+        )
+    if disk_flag is not None and out_dir is not None:
+        import shutil
+
+        where = Path(out_dir).absolute()
+        while not where.exists() and where != where.parent:
+            where = where.parent
+        with contextlib.suppress(OSError):
+            free = shutil.disk_usage(where).free
+            if est.disk_b > free:
+                raise InputError(
+                    "command line",
+                    disk_flag[0],
+                    disk_flag[1],
+                    f"the recorder would need about {est.disk_b / 1e9:.3g} GB, more than the "
+                    f"{free / 1e9:.3g} GB free under {where} ({est.describe()})",
+                )
+    if est.wall_s > LONG_RUN_S:
+        print(
+            f"slv-mdao: warning: a long run: {est.describe()} (Ctrl-C stops it cleanly; "
+            "--resume continues it)",
+            file=stream or sys.stderr,
+            flush=True,
+        )
+
+
+def check_objective(case: Case) -> None:
+    """Set the model of a plug-in objective up once, before any folder is written.
+
+    An objective that cannot be imported, is not an ``om.ExplicitComponent`` or has no
+    ``objective`` output is refused with one line (and a built-in needs no check).
+
+    Raises
+    ------
+    InputError
+        From :func:`slv_mdao.objectives.load_objective_class` or
+        :func:`slv_mdao.objectives.check_objective_outputs`.
+    """
+    if case.objective not in BUILTIN_OBJECTIVE_OUTPUTS:
+        build_problem(case)
+
+
 def make_driver(
     case: Case,
     pop_size: int,
@@ -182,6 +336,7 @@ def optimize(
     command: str | None = None,
     overwrite: bool = False,
     handle_signals: bool = True,
+    check_budget: bool = True,
 ) -> dict[str, Any]:
     """Optimize the case with the mixed-variable GA; write the run folder.
 
@@ -207,6 +362,10 @@ def optimize(
         Replace the run of a non-empty folder; without it such a folder is refused.
     handle_signals : bool
         SIGINT and SIGTERM stop the run cleanly between two evaluations (main thread).
+    check_budget : bool
+        Estimate the run's memory, disk and time first (:func:`estimate_run`): refuse a
+        run that cannot fit the machine, warn about one longer than :data:`LONG_RUN_S`
+        (off for a run inside a larger one that was estimated as a whole).
 
     Returns
     -------
@@ -216,20 +375,16 @@ def optimize(
     Raises
     ------
     InputError
-        Bad settings; a folder in use by another process; a non-empty folder without
-        ``overwrite``.
+        Bad settings; an objective that cannot be loaded; a run too large for the machine;
+        a folder in use by another process; a non-empty folder without ``overwrite``.
     RunInterrupted
         SIGINT/SIGTERM: ``result.json`` holds the best design so far (``"status":
         "interrupted"``); the exception's ``result`` attribute is its content.
     RecorderFault
         The recorder or the disk failed: the run stopped at once, the recorded cases kept.
     """
-    for fld, val, lo in (("--pop", pop_size, 2), ("--gen", generations, 1), ("--seed", seed, 0)):
-        if val is not None and val < lo:
-            raise InputError("command line", fld, val, f"must be >= {lo}")
-    if algorithm is not None and algorithm not in ALGORITHMS:
-        raise InputError("command line", "--algorithm", algorithm, f"must be one of {ALGORITHMS}")
-    # every setting goes into the case, so that the run folder's case.toml is the run
+    # every setting goes into the case, so that the run folder's case.toml is the run; the
+    # case validates each (ranges: slv_mdao.case.OPTIMIZER_MINIMUMS), naming its flag
     case = case.with_settings(
         objective=objective,
         algorithm=algorithm,
@@ -238,6 +393,17 @@ def optimize(
         seed=seed,
     )
     out = Path(out_dir) if out_dir is not None else default_run_dir(case)
+    if out.exists() and not out.is_dir():
+        raise InputError("command line", "--out", str(out), "is a file, not a folder")
+    check_objective(case)
+    if check_budget:
+        opt = case.optimizer
+        check_resources(
+            estimate_run(opt.pop_size, opt.generations),
+            ("--pop", opt.pop_size),
+            ("--pop x --gen", f"{opt.pop_size} x {opt.generations}"),
+            out,
+        )
     lock = claim_folder(out, overwrite=overwrite)
     try:
         with contextlib.ExitStack() as stack:
@@ -248,7 +414,10 @@ def optimize(
 
 
 def resume(
-    run_dir: str | Path, progress: bool = True, command: str | None = None
+    run_dir: str | Path,
+    progress: bool = True,
+    command: str | None = None,
+    allow_import: bool = False,
 ) -> dict[str, Any]:
     """Continue a run of ``optimize`` that was stopped (interrupted, killed, a disk fault).
 
@@ -272,6 +441,8 @@ def resume(
         Progress lines on standard error.
     command : str or None
         The command line of the resume, recorded in ``run.json``.
+    allow_import : bool
+        Accept a ``module:Class`` objective in the folder's ``case.toml``.
 
     Returns
     -------
@@ -281,7 +452,9 @@ def resume(
     Raises
     ------
     InputError
-        Not a run folder of ``optimize``, a finished run, a folder in use.
+        Not a run folder of ``optimize``, a recorder of another format, a ``module:Class``
+        objective without ``allow_import``, a finished run, a folder in use; each before
+        anything in the folder changes.
     RunInterrupted, RecorderFault
         As :func:`optimize`.
     ResumeMismatch
@@ -290,11 +463,33 @@ def resume(
     from slv_mdao.case import load_case
 
     out = Path(run_dir)
+    if not out.is_dir():
+        why = "is not a folder" if out.exists() else "no such folder"
+        raise InputError("command line", "--resume", str(out), why)
     old = read_settings(out)
     if old is None or old.get("command_kind") != "optimize":
         raise InputError(
             "command line", "--resume", str(out), "holds no run of slv-mdao optimize (run.json)"
         )
+    name, overrides = old.get("case", str(out / CASE_FILE)), old.get("overrides", [])
+    if not isinstance(name, str) or not (
+        isinstance(overrides, list) and all(isinstance(o, str) for o in overrides)
+    ):
+        raise InputError("command line", "--resume", str(out), "run.json is not of slv-mdao")
+    # everything is checked before the folder is claimed (nothing in it changes on a refusal)
+    for rec in (out / RECORDER_FILE, out / REPLAY_SOURCE_FILE):
+        if rec.is_file():
+            check_recorder(rec, "--resume")
+    # the effective case (the folder's own case.toml, never a path named in run.json),
+    # under the name and overrides the run started with
+    case = dataclasses.replace(
+        load_case(out / CASE_FILE, allow_import=allow_import),
+        source=name,
+        overrides=tuple(overrides),
+    )
+    check_objective(case)
+    opt = case.optimizer
+    check_resources(estimate_run(opt.pop_size, opt.generations), ("--resume", str(out)))
     lock = claim_folder(out, resume=True, flag="--resume")
     try:
         done = _read_json(out / RESULT_FILE)
@@ -302,12 +497,6 @@ def resume(
             raise InputError(
                 "command line", "--resume", str(out), "the run has finished: nothing to resume"
             )
-        # the effective case, under the name and overrides the run started with
-        case = dataclasses.replace(
-            load_case(out / CASE_FILE),
-            source=old.get("case", str(out / CASE_FILE)),
-            overrides=tuple(old.get("overrides", ())),
-        )
         replay = _cases_to_replay(out)
         now = package_versions()
         changed = {k: v for k, v in (old.get("versions") or {}).items() if now.get(k) != v}

@@ -31,11 +31,14 @@ import re
 import shutil
 import signal
 import socket
+import sqlite3
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
+from slv_mdao.adapter import KNOWN_RECORDER_FORMATS
 from slv_mdao.errors import InputError
 from slv_mdao.names import (
     CASE_FILE,
@@ -345,6 +348,78 @@ def update_status(folder: str | Path, status: str, **extra: Any) -> None:
     data.update(status=status, ended=time.strftime("%Y-%m-%dT%H:%M:%S%z"), **extra)
     with contextlib.suppress(OSError):
         write_json_atomic(path, data)
+
+
+def check_recorder(path: str | Path, flag: str = "run_dir") -> None:
+    """Refuse a recorder file of another format than the one this package reads.
+
+    A run folder may come from someone else. OpenMDAO's ``CaseReader`` unpickles the
+    metadata of older recorder formats, and unpickling runs code, so a crafted
+    ``cases.sqlite`` with an old ``format_version`` could run anything once a reader opens
+    it. This reads the one ``format_version`` value with ``sqlite3`` (no OpenMDAO reader,
+    no pickle) before anything else touches the file; the package's own reader
+    (:func:`slv_mdao.adapter.read_driver_cases`) then reads JSON only.
+
+    Parameters
+    ----------
+    path : str or Path
+        The recorder file (``cases.sqlite``).
+    flag : str
+        How the folder was given (``run_dir``, ``--resume``), for the message.
+
+    Raises
+    ------
+    InputError
+        A file that is not an SQLite recorder, or whose format is not in
+        :data:`~slv_mdao.adapter.KNOWN_RECORDER_FORMATS`.
+    """
+    path = Path(path)
+    try:
+        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        try:
+            row = conn.execute("SELECT format_version FROM metadata").fetchone()
+        finally:
+            conn.close()
+    except sqlite3.Error as exc:
+        raise InputError(
+            "command line", flag, str(path), f"not an OpenMDAO recorder file ({exc})"
+        ) from None
+    fmt = row[0] if row else None
+    if fmt not in KNOWN_RECORDER_FORMATS:
+        raise InputError(
+            "command line",
+            flag,
+            str(path),
+            f"recorder format_version {fmt!r} is not the one this package reads "
+            f"{KNOWN_RECORDER_FORMATS}: refused unread (older formats hold pickled data, "
+            "which runs code when read)",
+        )
+
+
+def check_writable_folder(folder: str | Path, flag: str) -> None:
+    """Refuse a folder this process cannot create files in, before any work starts.
+
+    Writes and removes a temporary file: that catches a read-only mount and an account
+    that permissions do not stop (root) the same way as the file the command would write.
+
+    Raises
+    ------
+    InputError
+        Naming ``flag`` and the folder: missing, not a folder, or not writable.
+    """
+    folder = Path(folder)
+    if not folder.exists():
+        raise InputError("command line", flag, str(folder), "folder does not exist")
+    if not folder.is_dir():
+        raise InputError("command line", flag, str(folder), "is not a folder")
+    try:
+        fd, name = tempfile.mkstemp(dir=folder, prefix=".slv-mdao-write-check-")
+    except OSError as exc:
+        raise InputError(
+            "command line", flag, str(folder), f"cannot be written ({exc.strerror})"
+        ) from None
+    os.close(fd)
+    os.unlink(name)
 
 
 def read_settings(folder: str | Path) -> dict[str, Any] | None:

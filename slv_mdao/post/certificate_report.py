@@ -2,11 +2,66 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
+from slv_mdao.errors import InputError
 from slv_mdao.names import CERTIFICATE_FIGURE, CERTIFICATE_REPORT
 from slv_mdao.post.plots.certificate import certificate_markdown, plot_certificate
+
+#: Keys every ``certificate.json`` has, with their JSON types.
+CERTIFICATE_KEYS: dict[str, tuple[type, ...]] = {
+    "pairs": (list,),
+    "skipped": (list,),
+    "best": (dict, type(None)),
+    "method": (str,),
+    "seed": (int,),
+    "starts_per_pair": (int,),
+    "evaluations": (int,),
+    "wall_time_s": (int, float),
+    "feasibility_tol": (int, float),
+}
+
+
+def read_certificate(path: str | Path, flag: str = "--certificate") -> dict[str, Any]:
+    """Read and check a ``certificate.json`` (data only: JSON, no path in it is followed).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    flag : str
+        How it was given, for the message.
+
+    Raises
+    ------
+    InputError
+        One line naming ``flag`` and the path: missing, not a file, not JSON, or not a
+        certificate of ``slv-mdao enumerate`` (a key missing or of the wrong type).
+    """
+    p = Path(path)
+    if not p.exists():
+        raise InputError("command line", flag, str(p), "no such file")
+    if not p.is_file():
+        raise InputError("command line", flag, str(p), "is not a file")
+    try:
+        cert = json.loads(p.read_text("utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(
+            "command line", flag, str(p), f"not a certificate.json (not JSON: {exc})"
+        ) from None
+    if not isinstance(cert, dict):
+        raise InputError("command line", flag, str(p), "not a certificate.json (not an object)")
+    for key, types in CERTIFICATE_KEYS.items():
+        if not isinstance(cert.get(key), types):
+            raise InputError(
+                "command line",
+                flag,
+                str(p),
+                f"not a certificate.json of slv-mdao enumerate ('{key}' missing or invalid)",
+            )
+    return cert
 
 
 def write_certificate_report(cert: dict[str, Any], out: Path) -> Path:

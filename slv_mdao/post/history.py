@@ -51,7 +51,7 @@ from slv_mdao.names import (
     RESULT_FILE,
     motor_index_name,
 )
-from slv_mdao.optimization.runfolder import read_settings
+from slv_mdao.optimization.runfolder import check_recorder, read_settings
 
 
 @dataclass(frozen=True)
@@ -363,23 +363,27 @@ def _generation_bounds(result: dict[str, Any] | None) -> list[int] | None:
     return [int(row["evaluations"]) for row in result["history"]]
 
 
-def _load_case_of_run(run_dir: Path, result: dict[str, Any] | None) -> Case:
-    candidates = [run_dir / CASE_FILE]
-    if result and result.get("case"):
-        candidates.append(Path(result["case"]))
-    for path in candidates:
-        if path.is_file():
-            return load_case(path)
-    raise InputError(
-        str(run_dir),
-        CASE_FILE,
-        None,
-        "the run folder holds no case.toml and result.json names no case file: "
-        "motor indices cannot be mapped to catalog ids",
-    )
+def _load_case_of_run(run_dir: Path, allow_import: bool = False) -> Case:
+    """The folder's own ``case.toml``, never a file named inside the folder.
+
+    ``result.json`` and ``run.json`` record the path of the case file the run started
+    from; a shared folder may name any file there, so it is never followed.
+    """
+    path = run_dir / CASE_FILE
+    if not path.is_file():
+        raise InputError(
+            str(run_dir),
+            CASE_FILE,
+            str(path),
+            "missing: the run folder holds no case.toml, so motor indices cannot be mapped "
+            "to catalog ids",
+        )
+    return load_case(path, allow_import=allow_import)
 
 
-def load_run(run_dir: str | Path, pop_size: int | None = None) -> RunHistory:
+def load_run(
+    run_dir: str | Path, pop_size: int | None = None, allow_import: bool = False
+) -> RunHistory:
     """Read a run folder (finished, interrupted or killed).
 
     Parameters
@@ -392,6 +396,9 @@ def load_run(run_dir: str | Path, pop_size: int | None = None) -> RunHistory:
         ``result.json``'s history, else ``run.json``'s ``pop_size`` (written when the run
         started), else the ``[optimizer] pop_size`` of the folder's ``case.toml``. Ignored
         when ``result.json`` has a history.
+    allow_import : bool
+        Accept a ``module:Class`` objective in the folder's ``case.toml``
+        (:func:`slv_mdao.case.load_case`).
 
     Returns
     -------
@@ -401,8 +408,14 @@ def load_run(run_dir: str | Path, pop_size: int | None = None) -> RunHistory:
     Raises
     ------
     InputError
-        If ``run_dir`` is not a folder, holds no ``cases.sqlite``, the recorder cannot be
-        read or holds no driver case, or the case file is missing or invalid.
+        If ``run_dir`` is not a folder, holds no ``cases.sqlite``, the recorder is of
+        another format (refused unread: :func:`~slv_mdao.optimization.runfolder.check_recorder`),
+        cannot be read or holds no driver case, or ``case.toml`` is missing or invalid.
+
+    Notes
+    -----
+    Only the folder's own files are read (``cases.sqlite``, ``result.json``, ``run.json``,
+    ``case.toml``); a path written inside them is never followed.
     """
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
@@ -420,7 +433,8 @@ def load_run(run_dir: str | Path, pop_size: int | None = None) -> RunHistory:
         except json.JSONDecodeError as exc:
             raise InputError(str(res_path), RESULT_FILE, None, f"not valid JSON: {exc}") from exc
     settings = read_settings(run_dir)
-    case = _load_case_of_run(run_dir, result)
+    check_recorder(rec)
+    case = _load_case_of_run(run_dir, allow_import)
     try:
         raw = read_driver_cases(rec)
     except Exception as exc:  # sqlite3.DatabaseError, OpenMDAO format errors
@@ -430,6 +444,7 @@ def load_run(run_dir: str | Path, pop_size: int | None = None) -> RunHistory:
     replayed = run_dir / REPLAY_SOURCE_FILE  # a resume stopped during its replay
     if replayed.is_file():
         try:
+            check_recorder(replayed)
             older = read_driver_cases(replayed)
         except Exception:  # noqa: BLE001 - the recorder's own cases are then all there is
             older = []

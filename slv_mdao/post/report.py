@@ -17,7 +17,6 @@ in :mod:`slv_mdao.post.reports_plugin`.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -222,8 +221,14 @@ def _stage3_table(run: RunHistory, res: dict[str, Any]) -> list[str]:
     return _table(header, rows)
 
 
-def write_report(run_dir: Path, svg: bool = False, certificate: Path | None = None) -> Path:
+def write_report(
+    run_dir: Path, svg: bool = False, certificate: Path | None = None, allow_import: bool = False
+) -> Path:
     """Write the figures and ``report.md`` of a run folder.
+
+    Everything is checked before the first file is written: the folder (a run folder whose
+    recorder is of the known format, that this process can write into), its ``case.toml``
+    and the certificate.
 
     Parameters
     ----------
@@ -235,6 +240,9 @@ def write_report(run_dir: Path, svg: bool = False, certificate: Path | None = No
         A ``certificate.json`` of ``slv-mdao enumerate`` to add (table and bar chart, and
         the run's gap to the certificate's best); default: ``run_dir/certificate.json``
         if it exists.
+    allow_import : bool
+        Accept a ``module:Class`` objective in the folder's ``case.toml`` (its module is
+        imported to run the model at the reported design).
 
     Returns
     -------
@@ -244,19 +252,30 @@ def write_report(run_dir: Path, svg: bool = False, certificate: Path | None = No
     Raises
     ------
     InputError
-        If ``run_dir`` is not a run folder (see :func:`slv_mdao.post.history.load_run`).
+        If ``run_dir`` is not a run folder (see :func:`slv_mdao.post.history.load_run`),
+        cannot be written, or ``certificate`` is not a certificate.
     """
     from slv_mdao.model.results import results_of, timeseries_of
+    from slv_mdao.post.certificate_report import read_certificate
     from slv_mdao.post.plots.history import plot_convergence, plot_design_space, plot_motor_pairs
     from slv_mdao.post.plots.vehicle import vehicle_geometry
 
     run_dir = Path(run_dir)
-    run = load_run(run_dir)
+    cert_path = Path(certificate) if certificate else run_dir / CERTIFICATE_FILE
+    cert = None
+    if certificate is not None or cert_path.is_file():
+        cert = read_certificate(cert_path, "--certificate" if certificate else CERTIFICATE_FILE)
+    run = load_run(run_dir, allow_import=allow_import)
     fig_dir = run_dir / FIGURES_DIR
+    _check_writable(run_dir, fig_dir, svg)
+    best, feasible = run.best()
+    cert_lines: list[str] = []
+    cert_fig = None
+    if cert is not None:  # in memory, before anything is written
+        cert_lines, cert_fig = _certificate_section(cert_path, cert, best, feasible)
+
     fig_dir.mkdir(exist_ok=True)
     run.to_csv(run_dir / CASES_CSV)
-    best, feasible = run.best()
-
     figures: dict[str, Any] = {}
     lines = [
         f"# Launcher report: {run.case.title}",
@@ -287,10 +306,9 @@ def write_report(run_dir: Path, svg: bool = False, certificate: Path | None = No
         f"Every recorded case: `{CASES_CSV}`.",
         "",
     ]
-    cert_path = Path(certificate) if certificate else run_dir / CERTIFICATE_FILE
-    if cert_path.is_file():
-        cert_lines, figures["certificate"] = _certificate_section(cert_path, best, feasible)
+    if cert_fig is not None:
         lines += cert_lines
+        figures["certificate"] = cert_fig
     for name, fig in figures.items():
         fig.savefig(fig_dir / f"{name}.png", dpi=110)
         if svg:
@@ -298,6 +316,25 @@ def write_report(run_dir: Path, svg: bool = False, certificate: Path | None = No
     path = run_dir / REPORT_FILE
     path.write_text("\n".join(lines))
     return path
+
+
+def _check_writable(run_dir: Path, fig_dir: Path, svg: bool) -> None:
+    """Refuse a run folder the report cannot write into, before anything is written."""
+    import os
+
+    from slv_mdao.optimization.runfolder import check_writable_folder
+
+    check_writable_folder(run_dir, "run_dir")
+    if fig_dir.exists():
+        check_writable_folder(fig_dir, "run_dir")
+    figs = ("vehicle", "flight", "margins", "convergence", "motor_pairs", "design_space")
+    targets = [run_dir / REPORT_FILE, run_dir / CASES_CSV]
+    targets += [
+        fig_dir / f"{f}.{ext}" for f in figs for ext in (("png", "svg") if svg else ("png",))
+    ]
+    for p in targets:
+        if p.is_dir() or (p.exists() and not os.access(p, os.W_OK)):
+            raise InputError("command line", "run_dir", str(p), "cannot be written")
 
 
 def _design_figures(
@@ -404,17 +441,20 @@ def _design_sections(
 
 
 def _certificate_section(
-    cert_path: Path, best: EvaluatedCase | None, feasible: bool
+    cert_path: Path, cert: dict[str, Any], best: EvaluatedCase | None, feasible: bool
 ) -> tuple[list[str], Any]:
-    """The certificate's section and figure."""
+    """The certificate's section and figure (``cert`` read by ``read_certificate``)."""
     from slv_mdao.post.plots.certificate import certificate_markdown, plot_certificate
 
     try:
-        cert = json.loads(cert_path.read_text())
         cert_fig = plot_certificate(cert)
-    except (ValueError, KeyError, TypeError) as exc:
+        table = certificate_markdown(cert)
+    except (ValueError, KeyError, TypeError, IndexError) as exc:
         raise InputError(
-            str(cert_path), "certificate", str(cert_path), f"not a certificate.json ({exc})"
+            "command line",
+            "--certificate",
+            str(cert_path),
+            f"not a certificate.json ({type(exc).__name__}: {exc})",
         ) from None
     lines = ["## Certificate (slv-mdao enumerate)", "", f"From `{cert_path}`.", ""]
     if cert.get("best") and best is not None and feasible:
@@ -425,5 +465,5 @@ def _certificate_section(
             f"{cert['best']['objective']:,.2f}).",
             "",
         ]
-    lines += [f"![certificate](figures/{CERTIFICATE_FIGURE})", "", *certificate_markdown(cert), ""]
+    lines += [f"![certificate](figures/{CERTIFICATE_FIGURE})", "", *table, ""]
     return lines, cert_fig
