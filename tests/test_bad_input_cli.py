@@ -188,7 +188,7 @@ def test_resume_and_report_paths(refused, tmp_path, kind):
     path = tmp_path / "x"
     if kind == "file":
         path.write_text("")
-    why = "no such folder" if kind == "missing" else "is not a folder"
+    why = "not a folder (" + ("no such path" if kind == "missing" else "it is a file")
     refused(["optimize", "--resume", path], "'--resume'", why)
     refused(["enumerate", "--resume", path], "'--resume'", why)
     refused(["report", path], "'run_dir'", why)

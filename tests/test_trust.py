@@ -323,7 +323,7 @@ def test_not_a_recorder_is_refused(tmp_path, refused, small_run_dir):
     run = tmp_path / "run"
     shutil.copytree(small_run_dir, run)
     (run / RECORDER_FILE).write_text("not sqlite at all")
-    refused(["report", run], "not an OpenMDAO recorder", untouched=(run,))
+    refused(["report", run], "cannot be read as an OpenMDAO recorder", untouched=(run,))
 
 
 # -- paths inside a run folder are never followed -----------------------------------------

@@ -95,8 +95,7 @@ def check_input_folder(path: str, flag: str) -> Path:
         Naming ``flag`` and ``path``.
     """
     p = Path(path).expanduser()
-    if not p.exists():
-        raise InputError("command line", flag, path, "no such folder")
     if not p.is_dir():
-        raise InputError("command line", flag, path, "is not a folder")
+        why = "it is a file" if p.exists() else "no such path"
+        raise InputError("command line", flag, path, f"not a folder ({why})")
     return p.resolve()

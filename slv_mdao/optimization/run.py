@@ -464,8 +464,8 @@ def resume(
 
     out = Path(run_dir)
     if not out.is_dir():
-        why = "is not a folder" if out.exists() else "no such folder"
-        raise InputError("command line", "--resume", str(out), why)
+        why = "it is a file" if out.exists() else "no such path"
+        raise InputError("command line", "--resume", str(out), f"not a folder ({why})")
     old = read_settings(out)
     if old is None or old.get("command_kind") != "optimize":
         raise InputError(

@@ -382,7 +382,7 @@ def check_recorder(path: str | Path, flag: str = "run_dir") -> None:
             conn.close()
     except sqlite3.Error as exc:
         raise InputError(
-            "command line", flag, str(path), f"not an OpenMDAO recorder file ({exc})"
+            "command line", flag, str(path), f"cannot be read as an OpenMDAO recorder ({exc})"
         ) from None
     fmt = row[0] if row else None
     if fmt not in KNOWN_RECORDER_FORMATS:

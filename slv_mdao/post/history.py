@@ -433,8 +433,8 @@ def load_run(
         except json.JSONDecodeError as exc:
             raise InputError(str(res_path), RESULT_FILE, None, f"not valid JSON: {exc}") from exc
     settings = read_settings(run_dir)
-    check_recorder(rec)
     case = _load_case_of_run(run_dir, allow_import)
+    check_recorder(rec)  # before any reader opens it
     try:
         raw = read_driver_cases(rec)
     except Exception as exc:  # sqlite3.DatabaseError, OpenMDAO format errors
