@@ -1,5 +1,7 @@
 """The MDF model as a whole: units and descriptions, parameters, paper-point regression."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -70,7 +72,8 @@ def test_objective_choice(paper_case):
 
 def test_user_objective_by_import_path(paper_case):
 
-    prob = build_problem(paper_case, objective="slv_mdao.testing:FlakyGrossMass")
+    trusted = dataclasses.replace(paper_case, allow_import=True)  # a module: --allow-import
+    prob = build_problem(trusted, objective="slv_mdao.testing:FlakyGrossMass")
     prob.run_model()
     assert prob.get_val("objective")[0] == pytest.approx(prob.get_val("gross_mass")[0])
 

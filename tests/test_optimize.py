@@ -1,5 +1,6 @@
 """End-to-end GA runs on the paper's case: recording, determinism, failure injection."""
 
+import dataclasses
 import json
 
 import openmdao.api as om
@@ -47,7 +48,8 @@ def test_same_seed_same_result(paper_case, tmp_path):
 
 
 def test_injected_failures_are_infeasible_and_run_completes(paper_case, tmp_path):
-    case = paper_case.with_settings(objective="slv_mdao.testing:FlakyGrossMass")
+    trusted = dataclasses.replace(paper_case, allow_import=True)  # a module: --allow-import
+    case = trusted.with_settings(objective="slv_mdao.testing:FlakyGrossMass")
     res = run(case, tmp_path, "f", pop_size=16, generations=3)
     assert res["failed_evaluations"]["analysis_error"] > 0
     cr = om.CaseReader(res["recorder"])

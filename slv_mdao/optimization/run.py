@@ -180,9 +180,15 @@ class ResourceEstimate:
     disk_b: float
 
     def describe(self) -> str:
-        """``1.2e+06 evaluations, about 1h02m, 1.3 GB of memory, 2.6 GB of recorder``."""
+        """``1,200,001 evaluations, about 1h02m, 0.262 GB of memory, 2.64 GB of recorder``."""
+        days = self.wall_s / 86400.0
+        wall = (
+            f"{days / 365.25:,.3g} years"
+            if days > 365.25
+            else (f"{days:.3g} days" if days > 2 else format_duration(self.wall_s))
+        )
         return (
-            f"{self.evaluations:,} evaluations, about {format_duration(self.wall_s)}, "
+            f"{self.evaluations:,} evaluations, about {wall}, "
             f"{self.memory_b / 1e9:.3g} GB of memory, {self.disk_b / 1e9:.3g} GB of recorder"
         )
 
