@@ -41,6 +41,9 @@ Sources
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -54,6 +57,65 @@ RECOVERY_FACTOR = 0.89
 VISCOSITY_EXPONENT = 0.76
 #: Sea-level Reynolds number per metre per unit Mach, rho0 a0 / mu0 (ISA) (1/m).
 SEA_LEVEL_RE_PER_M_PER_MACH = 1.225 * 340.294 / 1.7894e-5
+
+
+# ----------------------------------------------------------------------------------------
+# terms of the (real, fixed) grids, computed once per grid
+# ----------------------------------------------------------------------------------------
+#: Most grids whose terms :func:`grid_cached` keeps (per function); a model uses one.
+GRID_CACHE_SIZE = 16
+
+
+def grid_cached(fn: Callable[..., object]) -> Callable[..., object]:
+    """Compute a function of the Mach/alpha grids once per grid, then reuse its value.
+
+    Every term that depends on the grids only (not on the vehicle) is the same at every
+    evaluation of a design: the grids are fixed options of the component. The wrapped
+    function's array arguments are keyed by dtype, shape and bytes (so equal grids share the
+    value, whatever array object holds them), its other arguments by value; the returned
+    arrays are made read-only, so a caller that tried to change a shared value in place would
+    fail instead of corrupting the next table. The wrapped function computes exactly what
+    it computed before, so the tables are bit for bit those of an uncached build-up.
+
+    Parameters
+    ----------
+    fn : callable
+        A function of grid arrays and float constants only, returning an array or a tuple
+        of arrays.
+
+    Returns
+    -------
+    callable
+        The cached function (``.cache_clear()`` empties its cache).
+    """
+
+    @functools.lru_cache(maxsize=GRID_CACHE_SIZE)
+    def by_key(key):
+        value = fn(*(_unkey(k) for k in key))
+        for v in value if isinstance(value, tuple) else (value,):
+            if isinstance(v, np.ndarray):
+                v.flags.writeable = False
+        return value
+
+    @functools.wraps(fn)
+    def cached(*args):
+        key = []
+        for a in args:
+            if not isinstance(a, float | int):
+                a = np.asarray(a)
+                a = (a.dtype.str, a.shape, a.tobytes())
+            key.append(a)
+        return by_key(tuple(key))
+
+    cached.cache_clear = by_key.cache_clear
+    return cached
+
+
+def _unkey(key):
+    if not isinstance(key, tuple):
+        return key
+    dtype, shape, raw = key
+    return np.frombuffer(raw, dtype=dtype).reshape(shape)
 
 
 # ----------------------------------------------------------------------------------------
@@ -147,9 +209,15 @@ def ascent_reynolds_number(
         Reynolds number (-).
     """
     m = np.asarray(mach)
-    m_f = np.sqrt(m * m + mach_floor**2)
+    m_f = _floored_mach(m, mach_floor)
     rho_ratio = np.exp(-np.asarray(altitude_per_mach) * m / np.asarray(density_scale_height))
     return SEA_LEVEL_RE_PER_M_PER_MACH * m_f * rho_ratio * np.asarray(length)
+
+
+@grid_cached
+def _floored_mach(m: np.ndarray, mach_floor: float) -> np.ndarray:
+    """``M_f = sqrt(M^2 + mach_floor^2)`` of :func:`ascent_reynolds_number` (grid only)."""
+    return np.sqrt(m * m + mach_floor**2)
 
 
 def roughness_cutoff_reynolds(mach: ArrayLike, length: ArrayLike, roughness: ArrayLike):
@@ -173,9 +241,14 @@ def roughness_cutoff_reynolds(mach: ArrayLike, length: ArrayLike, roughness: Arr
     numpy.ndarray
         Cut-off Reynolds number (-).
     """
-    m = np.asarray(mach)
-    factor = soft_max(44.62 / 38.21 * m**1.16, 1.0, 0.05)
+    factor = _cutoff_mach_factor(np.asarray(mach))
     return 38.21 * (np.asarray(length) / np.asarray(roughness)) ** 1.053 * factor
+
+
+@grid_cached
+def _cutoff_mach_factor(m: np.ndarray) -> np.ndarray:
+    """``max(1, 1.1677 M^1.16)`` (smooth) of :func:`roughness_cutoff_reynolds` (grid only)."""
+    return soft_max(44.62 / 38.21 * m**1.16, 1.0, 0.05)
 
 
 def turbulent_skin_friction(reynolds: ArrayLike, mach: ArrayLike) -> np.ndarray:
@@ -198,11 +271,18 @@ def turbulent_skin_friction(reynolds: ArrayLike, mach: ArrayLike) -> np.ndarray:
     numpy.ndarray
         Skin-friction coefficient on the wetted area, edge dynamic pressure (-).
     """
-    m2 = np.asarray(mach) ** 2
+    t_star, re_factor = _eckert_reference_temperature(np.asarray(mach))
+    re_star = np.asarray(reynolds) * re_factor
+    return 0.455 / (np.log10(re_star) ** 2.58) / t_star
+
+
+@grid_cached
+def _eckert_reference_temperature(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``T*/T_e`` and ``(T*/T_e)^-(1+omega)`` of :func:`turbulent_skin_friction` (grid only)."""
+    m2 = m**2
     t_aw = 1.0 + RECOVERY_FACTOR * 0.5 * (GAMMA - 1.0) * m2
     t_star = 0.5 + 0.039 * m2 + 0.5 * t_aw
-    re_star = np.asarray(reynolds) * t_star ** (-(1.0 + VISCOSITY_EXPONENT))
-    return 0.455 / (np.log10(re_star) ** 2.58) / t_star
+    return t_star, t_star ** (-(1.0 + VISCOSITY_EXPONENT))
 
 
 def body_form_factor(fineness: ArrayLike) -> np.ndarray:
@@ -264,8 +344,14 @@ def friction_drag(
     re_eff = (re**-p + re_cut**-p) ** (-1.0 / p)
     cf = turbulent_skin_friction(re_eff, m)
     ff = body_form_factor(np.asarray(length) / np.asarray(max_diameter))
-    ff_m = 1.0 + (ff - 1.0) * (1.0 - smooth_step(m, 1.0, 0.1))
+    ff_m = 1.0 + (ff - 1.0) * _subsonic_weight(m)
     return cf * ff_m * np.asarray(wetted_area) / np.asarray(reference_area)
+
+
+@grid_cached
+def _subsonic_weight(m: np.ndarray) -> np.ndarray:
+    """``1 - s(M)`` of the form factor's subsonic pressure part, :func:`friction_drag`."""
+    return 1.0 - smooth_step(m, 1.0, 0.1)
 
 
 # ----------------------------------------------------------------------------------------
@@ -318,10 +404,15 @@ def cone_wave_drag(mach: ArrayLike, half_angle: ArrayLike) -> np.ndarray:
     numpy.ndarray
         Drag coefficient on the annulus (projected) area, shape (n_mach,).
     """
-    m = np.asarray(mach)
+    mach_term, onset = _cone_wave_mach_terms(np.asarray(mach))
+    return mach_term * np.asarray(half_angle) ** 1.69 * onset
+
+
+@grid_cached
+def _cone_wave_mach_terms(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``1.59 + 1.83 / M_s^2`` and ``s(M)`` of :func:`cone_wave_drag` (grid only)."""
     m_s = soft_max(m, 1.0, 0.05)
-    theta = np.asarray(half_angle)
-    return (1.59 + 1.83 / m_s**2) * theta**1.69 * transonic_onset(m)
+    return 1.59 + 1.83 / m_s**2, transonic_onset(m)
 
 
 def ogive_nose_wave_drag(mach: ArrayLike, nose_fineness: ArrayLike) -> np.ndarray:
@@ -394,7 +485,12 @@ def hemisphere_forebody_drag(mach: ArrayLike) -> np.ndarray:
     numpy.ndarray
         Drag coefficient on the cylinder cross-section, shape (n_mach,).
     """
-    m = np.asarray(mach)
+    return _hemisphere_forebody_drag(np.asarray(mach))
+
+
+@grid_cached
+def _hemisphere_forebody_drag(m: np.ndarray) -> np.ndarray:
+    """:func:`hemisphere_forebody_drag`, which depends on the Mach grid only."""
     m_s = soft_max(m, 1.0, 0.05)
     return 0.5 * stagnation_pressure_coefficient(m_s) * transonic_onset(m)
 
@@ -418,11 +514,15 @@ def base_drag(mach: ArrayLike, exit_area_ratio: ArrayLike | float = 0.0) -> np.n
     numpy.ndarray
         Base drag coefficient on the base area, shape (n_mach,).
     """
-    m = np.asarray(mach)
+    return _coast_base_drag(np.asarray(mach)) * (1.0 - np.asarray(exit_area_ratio))
+
+
+@grid_cached
+def _coast_base_drag(m: np.ndarray) -> np.ndarray:
+    """Coasting base drag of :func:`base_drag` (grid only)."""
     m_s = soft_max(m, 1.0, 0.05)
     w = smooth_step(m, 1.0, 0.05)
-    coast = (1.0 - w) * (0.12 + 0.13 * m * m) + w * 0.25 / m_s
-    return coast * (1.0 - np.asarray(exit_area_ratio))
+    return (1.0 - w) * (0.12 + 0.13 * m * m) + w * 0.25 / m_s
 
 
 # ----------------------------------------------------------------------------------------
@@ -504,13 +604,26 @@ def normal_force(
     numpy.ndarray
         Normal-force coefficient, shape (n_mach, n_alpha), odd in alpha.
     """
-    a = np.asarray(alpha_rad, dtype=float)[None, :]
-    m = np.asarray(mach, dtype=float)[:, None]
+    potential, viscous = _normal_force_shapes(
+        np.asarray(alpha_rad, dtype=float), np.asarray(mach, dtype=float)
+    )
+    return slender_area_ratio * potential + eta * planform_area_ratio * viscous
+
+
+@grid_cached
+def _normal_force_shapes(alpha_rad: np.ndarray, mach: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Slender-body and crossflow shapes of :func:`normal_force` (grid only).
+
+    ``sin(2a) cos(a/2)``, (1, n_alpha), and ``Cdc(M sin|a|) sin(a)|sin(a)|``,
+    (n_mach, n_alpha).
+    """
+    a = alpha_rad[None, :]
+    m = mach[:, None]
     sa = np.sin(a)
     cdc = crossflow_drag_coefficient(m * np.abs(sa))
     potential = np.sin(2.0 * a) * np.cos(0.5 * a)
     viscous = cdc * sa * np.abs(sa)
-    return slender_area_ratio * potential + eta * planform_area_ratio * viscous
+    return potential, viscous
 
 
 def wind_axes(
@@ -534,9 +647,14 @@ def wind_axes(
     lift, drag : numpy.ndarray
         Lift and drag coefficients.
     """
-    a = np.asarray(alpha_rad, dtype=float)
-    ca, sa = np.cos(a), np.sin(a)
+    ca, sa = _cos_sin(np.asarray(alpha_rad, dtype=float))
     return normal * ca - axial * sa, normal * sa + axial * ca
+
+
+@grid_cached
+def _cos_sin(alpha_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``cos a`` and ``sin a`` of :func:`wind_axes` (grid only)."""
+    return np.cos(alpha_rad), np.sin(alpha_rad)
 
 
 # ----------------------------------------------------------------------------------------
@@ -807,9 +925,9 @@ def launcher_aero_tables(
         s_ref = g["reference_area"]
         eta = crossflow_eta(g["length"] / g["max_diameter"])
         cn = normal_force(a, m, g["base_area"] / s_ref, g["planform_area"] / s_ref, eta)
-        cl, cd_off = wind_axes(cn, ca_off[:, None], a)
-        _, cd_on = wind_axes(cn, ca_on[:, None], a)
-        cds.append(np.stack([cd_off, cd_on]))
-        cls.append(cl)
+        # coast and firing at once: [power, Mach, alpha]; the lift uses the coast axial force
+        cl, cd = wind_axes(cn, np.stack([ca_off, ca_on])[:, :, None], a)
+        cds.append(cd)
+        cls.append(cl[0])
         srefs.append(s_ref)
     return np.stack(cds), np.stack(cls), np.stack([np.asarray(s) for s in srefs])
