@@ -21,6 +21,8 @@ upstream hook (private)                public method of ours
 ``Driver._problem`` (weak reference)   :func:`problem_of`
 ``Component._no_check_partials``       :func:`exclude_from_check_partials`
 ``SqliteRecorder._initialize_database``  ``ConfiguredSqliteRecorder.configure_connection``
+``SqliteRecorder.connection`` (commits)  ``ConfiguredSqliteRecorder.flush`` (batched commits)
+``Driver._rec_mgr`` (its recorders)    :func:`recorders_of`
 ``Survival._do`` (pymoo)               ``SurvivalBase.survive``
 pymooDriver's ``name__i`` variables    :func:`pymoo_variable_name`
 SqliteRecorder's table layout          :func:`read_driver_cases`
@@ -32,6 +34,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
+import time
 import zlib
 from collections.abc import Callable
 from pathlib import Path
@@ -182,8 +185,86 @@ class GuardedDriverBase(om.pymooDriver):
         return super()._get_name()
 
 
+def recorders_of(driver: om.Driver) -> list:
+    """The recorders attached to a driver (``driver.add_recorder``), in the order added.
+
+    OpenMDAO keeps them in the driver's private recording manager (``Driver._rec_mgr``,
+    a ``RecordingManager`` whose list is ``_recorders``); no public call lists them, and the
+    driver must flush a batching recorder when its run ends.
+    """
+    return list(driver._rec_mgr._recorders)
+
+
+class _BatchedCommits:
+    """A SQLite connection whose ``with`` blocks (one per recorded case) commit in batches.
+
+    ``SqliteRecorder`` writes each case inside ``with self.connection as c:``, which
+    commits at the end of the block. This stand-in for the connection gives each block a
+    savepoint instead (a case that fails half-written is rolled back alone, the cases before
+    it stay) and commits when ``max_cases`` cases are pending or ``max_seconds`` have passed
+    since the last commit; :meth:`commit` commits the rest. Everything else goes to the
+    real connection.
+    """
+
+    def __init__(self, conn: sqlite3.Connection, max_cases: int, max_seconds: float) -> None:
+        self.raw = conn
+        self.max_cases = max_cases
+        self.max_seconds = max_seconds
+        self.pending = 0
+        self._last_commit = time.monotonic()
+
+    def __bool__(self) -> bool:
+        return True
+
+    def __getattr__(self, name):
+        return getattr(self.raw, name)
+
+    def __enter__(self) -> sqlite3.Connection:
+        if not self.raw.in_transaction:
+            self.raw.execute("BEGIN")
+        self.raw.execute("SAVEPOINT slv_mdao_case")
+        return self.raw
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is not None:
+            try:  # drop the half-written case, keep (and commit) the ones before it
+                self.raw.execute("ROLLBACK TO slv_mdao_case")
+                self.raw.execute("RELEASE slv_mdao_case")
+                self.commit()
+            except sqlite3.Error:  # the error already ended the transaction
+                pass
+            return False
+        self.raw.execute("RELEASE slv_mdao_case")
+        self.pending += 1
+        if (
+            self.pending >= self.max_cases
+            or time.monotonic() - self._last_commit >= self.max_seconds
+        ):
+            self.commit()
+        return False
+
+    def commit(self) -> None:
+        """Commit every pending case."""
+        if self.raw.in_transaction:
+            self.raw.commit()
+        self.pending = 0
+        self._last_commit = time.monotonic()
+
+
 class ConfiguredSqliteRecorder(om.SqliteRecorder):
-    """``om.SqliteRecorder`` whose database connections can be configured when opened."""
+    """``om.SqliteRecorder`` whose connections are configured when opened, commits batched.
+
+    Attributes
+    ----------
+    commit_every_cases : int
+        Commit after this many recorded cases (1, the default: every case, as
+        ``om.SqliteRecorder``).
+    commit_every_seconds : float
+        Commit at the first case recorded this long after the last commit (s).
+    """
+
+    commit_every_cases: int = 1
+    commit_every_seconds: float = 0.0
 
     def _initialize_database(self, comm):
         # SqliteRecorder._initialize_database opens the connections (on the recording rank);
@@ -191,11 +272,46 @@ class ConfiguredSqliteRecorder(om.SqliteRecorder):
         super()._initialize_database(comm)
         for conn in self.connections():
             self.configure_connection(conn)
+        # SqliteRecorder.connection is the connection every case is written through, as
+        # ``with self.connection as c:`` (one commit per case); the stand-in batches those
+        # commits. The metadata connection stays the real one (metadata commits at once).
+        if self.connection is not None and self.commit_every_cases > 1:
+            self.connection = _BatchedCommits(
+                self.connection, self.commit_every_cases, self.commit_every_seconds
+            )
+
+    def _raw_connection(self):
+        conn = getattr(self, "connection", None)
+        return conn.raw if isinstance(conn, _BatchedCommits) else conn
 
     def connections(self) -> list:
         """The open SQLite connections of this recorder (cases and metadata)."""
-        conns = [self.connection, getattr(self, "metadata_connection", None)]
+        conns = [self._raw_connection(), getattr(self, "metadata_connection", None)]
         return [c for i, c in enumerate(conns) if c is not None and c not in conns[:i]]
+
+    def pending_cases(self) -> int:
+        """Cases recorded but not yet committed (0 when every commit is at once)."""
+        conn = getattr(self, "connection", None)
+        return conn.pending if isinstance(conn, _BatchedCommits) else 0
+
+    def flush(self) -> None:
+        """Commit every recorded case now (a no-op when nothing is pending).
+
+        Raises
+        ------
+        sqlite3.Error
+            If the commit fails (the cases since the last commit are then not in the file).
+        """
+        conn = getattr(self, "connection", None)
+        if isinstance(conn, _BatchedCommits):
+            conn.commit()
+
+    def shutdown(self):
+        """Commit the pending cases, then close as ``om.SqliteRecorder`` does."""
+        self.flush()
+        # SqliteRecorder.shutdown compares and closes ``connection``: give it the real one
+        self.connection = self._raw_connection()
+        super().shutdown()
 
     def configure_connection(self, conn) -> None:
         """Configure one freshly opened connection (override)."""

@@ -112,11 +112,13 @@ def build_problem(
             )
     for name, var in case.variables.items():
         span = var.upper - var.lower
+        # no ``units=``: the design output is declared in var.units already, and a desvar
+        # with units makes the driver convert every value at every evaluation (a no-op
+        # conversion that costs ~10 microseconds a variable)
         prob.model.add_design_var(
             name,
             lower=var.lower,
             upper=var.upper,
-            units=var.units,
             ref0=var.lower,
             ref=var.upper if span > 0 else var.lower + 1,
         )

@@ -29,7 +29,12 @@ import traceback
 import numpy as np
 import openmdao.api as om
 
-from slv_mdao.adapter import GuardedDriverBase, clear_solver_print_stack, problem_of
+from slv_mdao.adapter import (
+    GuardedDriverBase,
+    clear_solver_print_stack,
+    problem_of,
+    recorders_of,
+)
 from slv_mdao.feasibility import better
 from slv_mdao.optimization.runfolder import RecorderFault, ResumeMismatch, StopOnSignal
 
@@ -113,6 +118,26 @@ class RobustPymooDriver(GuardedDriverBase):
         finally:  # values read after the run come from the model, never from a stale cache
             self._response_cache = {}
             self._tracking = False
+            self.flush_recorders()
+
+    def flush_recorders(self) -> None:
+        """Commit the cases a batching recorder still holds (every way a run can end).
+
+        Raises
+        ------
+        RecorderFault
+            If a recorder cannot commit them.
+        """
+        for rec in recorders_of(self):
+            flush = getattr(rec, "flush", None)
+            if flush is None:
+                continue
+            try:
+                flush()
+            except Exception as exc:
+                raise RecorderFault(
+                    f"the recorder failed to commit the last cases: {type(exc).__name__}: {exc}"
+                ) from exc
 
     def run_evaluation(self, run_model) -> None:
         """Run one model evaluation; a failure makes it infeasible, never stops the run."""
