@@ -23,6 +23,7 @@ upstream hook (private)                public method of ours
 ``SqliteRecorder._initialize_database``  ``ConfiguredSqliteRecorder.configure_connection``
 ``SqliteRecorder.connection`` (commits)  ``ConfiguredSqliteRecorder.flush`` (batched commits)
 ``Driver._rec_mgr`` (its recorders)    :func:`recorders_of`
+``Autoscaler._var_meta`` (scalers)     :class:`FlatAutoscaler` (``driver.autoscaler``)
 ``Survival._do`` (pymoo)               ``SurvivalBase.survive``
 pymooDriver's ``name__i`` variables    :func:`pymoo_variable_name`
 SqliteRecorder's table layout          :func:`read_driver_cases`
@@ -40,7 +41,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import openmdao.api as om
+from openmdao.drivers.autoscalers.autoscaler import Autoscaler
 from openmdao.utils.record_util import create_local_meta
 from pymoo.core.survival import Survival
 
@@ -193,6 +196,101 @@ def recorders_of(driver: om.Driver) -> list:
     driver must flush a batching recorder when its run ends.
     """
     return list(driver._rec_mgr._recorders)
+
+
+class FlatAutoscaler(Autoscaler):
+    """OpenMDAO's default ``Autoscaler`` applied to whole vectors instead of name by name.
+
+    The stock autoscaler scales and unscales an optimizer vector one variable at a time
+    (``vec[name] /= scaler``: a lookup, a copy and a write per variable and call), about
+    50 microseconds per evaluation for 15 design variables and 14 constraints, 5 % of an
+    evaluation. This one gathers each vector's scalers and adders once into flat arrays
+    (by the vector's public ``metadata`` slices) and applies the same operations, in the
+    same order, on the whole array: the values are bit for bit the stock ones. A vector
+    without any scaler or adder (the constraints here) is left untouched. Set it with the
+    public ``driver.autoscaler = FlatAutoscaler()``.
+
+    ``Autoscaler._var_meta`` (the variables' metadata with the combined
+    ``total_scaler``/``total_adder``, set by ``Autoscaler.setup``) is private; the
+    stock scaling reads it the same way.
+    """
+
+    def setup(self, driver):
+        """As ``Autoscaler.setup``; the flat factors are gathered at first use."""
+        super().setup(driver)
+        self._flat: dict = {}
+
+    def _factors(self, vec) -> tuple:
+        key = vec.voi_type
+        factors = self._flat.get(key)
+        if factors is None or factors[0] != vec.asarray().size:
+            meta = self._var_meta[key]
+            n = vec.asarray().size
+            out = []
+            for field, neutral in (("total_scaler", 1.0), ("total_adder", 0.0)):
+                flat = np.full(n, neutral)
+                mask = np.zeros(n, dtype=bool)
+                for name, info in vec.metadata.items():
+                    value = meta[name][field]
+                    if value is not None:
+                        flat[info["slice"]] = value
+                        mask[info["slice"]] = True
+                if mask.all():
+                    out.append((flat, None))  # every entry has one: the whole array
+                elif mask.any():
+                    idx = np.flatnonzero(mask)
+                    out.append((flat[idx], idx))
+                else:
+                    out.append(None)
+            factors = (n, *out)
+            self._flat[key] = factors
+        return factors[1], factors[2]
+
+    @staticmethod
+    def _apply(arr, factor, op) -> None:
+        if factor is None:
+            return
+        values, idx = factor
+        if idx is None:
+            op(arr, values, out=arr)
+        else:
+            arr[idx] = op(arr[idx], values)
+
+    def _unscale(self, vec) -> None:
+        # x_model = x_optimizer / scaler - adder, as Autoscaler._apply_vec_unscaling
+        if not vec.driver_scaling:
+            return
+        scaler, adder = self._factors(vec)
+        arr = vec.asarray()
+        self._apply(arr, scaler, np.divide)
+        self._apply(arr, adder, np.subtract)
+        vec.driver_scaling = False
+
+    def _scale(self, vec) -> None:
+        # x_optimizer = (x_model + adder) * scaler, as Autoscaler._apply_vec_scaling
+        if vec.driver_scaling:
+            return
+        scaler, adder = self._factors(vec)
+        arr = vec.asarray()
+        self._apply(arr, adder, np.add)
+        self._apply(arr, scaler, np.multiply)
+        vec.driver_scaling = True
+
+    def apply_design_var_unscaling(self, vec) -> None:
+        """Unscale the design variables to model space (whole vector)."""
+        self._unscale(vec)
+
+    def apply_design_var_scaling(self, vec) -> None:
+        """Scale the design variables to optimizer space (whole vector)."""
+        self._scale(vec)
+
+    def apply_constraint_scaling(self, vec) -> None:
+        """Scale the constraints to optimizer space (whole vector)."""
+        self._scale(vec)
+
+    def apply_objective_scaling(self, vec) -> None:
+        """Scale the objectives to optimizer space (whole vector)."""
+        self._scale(vec)
 
 
 class _BatchedCommits:

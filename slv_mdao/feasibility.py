@@ -24,6 +24,8 @@ FEASIBILITY_TOL = 1.0e-6
 
 
 def _values(g: Mapping[str, float] | Iterable[float]) -> np.ndarray:
+    if isinstance(g, np.ndarray):  # the driver's flat array of g: no copy per entry
+        return np.asarray(g, dtype=float).ravel()
     items = list(g.values()) if isinstance(g, Mapping) else list(np.ravel(g))
     if not items:
         return np.zeros(0)

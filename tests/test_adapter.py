@@ -198,3 +198,127 @@ def test_check_partials_skips_an_excluded_component():
     p.run_model()
     data = p.check_partials(out_stream=None)
     assert "c" not in data, "Component._no_check_partials is no longer honoured"
+
+
+def test_recorders_of_lists_the_driver_recorders(tmp_path):
+    drv = Driver()
+    rec = RunRecorder(str(tmp_path / "r.sqlite"))
+    drv.add_recorder(rec)
+    assert adapter.recorders_of(drv) == [rec], (
+        "Driver._rec_mgr._recorders no longer holds the driver's recorders"
+    )
+
+
+def test_sqlite_recorder_writes_each_case_through_its_connection():
+    # the batching stand-in replaces SqliteRecorder.connection, which each case must use
+    # as ``with self.connection as c:``; if upstream writes another way, batching is void
+    src = inspect.getsource(om.SqliteRecorder.record_iteration_driver)
+    assert "with self.connection as c" in src, (
+        "SqliteRecorder.record_iteration_driver no longer writes through self.connection"
+    )
+    assert "self.connection.close()" in inspect.getsource(om.SqliteRecorder.shutdown)
+
+
+def test_batched_commits_commit_every_n_cases_and_at_flush(tmp_path):
+    class Batched(adapter.ConfiguredSqliteRecorder):
+        commit_every_cases = 3
+        commit_every_seconds = 1e9
+
+    path = tmp_path / "b.sqlite"
+    p = _tiny(Driver(), Batched(str(path)))
+    p.final_setup()
+    p.run_model()
+
+    def committed():
+        conn = sqlite3.connect(str(path))
+        try:
+            return conn.execute("SELECT COUNT(*) FROM driver_iterations").fetchone()[0]
+        finally:
+            conn.close()
+
+    seen = []
+    for _ in range(7):
+        p.driver.record_iteration()
+        seen.append(committed())
+    assert seen == [0, 0, 3, 3, 3, 6, 6]
+    (rec,) = adapter.recorders_of(p.driver)
+    assert rec.pending_cases() == 1
+    rec.flush()
+    assert committed() == 7 and rec.pending_cases() == 0
+    p.driver.record_iteration()
+    p.cleanup()  # shutdown commits the pending case and closes the real connection
+    assert committed() == 8
+    cr = om.CaseReader(str(path))
+    assert len(cr.list_cases("driver", recurse=False, out_stream=None)) == 8
+
+
+def test_batched_commits_roll_back_only_a_half_written_case(tmp_path):
+    conn = sqlite3.connect(str(tmp_path / "t.sqlite"))
+    conn.execute("CREATE TABLE t(x)")
+    conn.commit()
+    batch = adapter._BatchedCommits(conn, max_cases=100, max_seconds=1e9)
+    for i in range(2):
+        with batch as c:
+            c.execute("INSERT INTO t VALUES(?)", (i,))
+    with pytest.raises(sqlite3.OperationalError):
+        with batch as c:
+            c.execute("INSERT INTO t VALUES(?)", (99,))
+            c.execute("INSERT INTO nowhere VALUES(1)")
+    # the two cases before the failure are committed, the half-written one is gone
+    other = sqlite3.connect(str(tmp_path / "t.sqlite"))
+    assert [r[0] for r in other.execute("SELECT x FROM t")] == [0, 1]
+    other.close()
+    conn.close()
+
+
+def test_flat_autoscaler_matches_the_stock_one_bit_for_bit():
+    def build(autoscaler):
+        p = om.Problem(reports=False)
+        ivc = p.model.add_subsystem("ivc", om.IndepVarComp(), promotes=["*"])
+        ivc.add_output("x", np.array([0.5, 1.5]))
+        ivc.add_output("z", 3.0)
+        p.model.add_subsystem(
+            "f",
+            om.ExecComp(
+                ["y = sum((x - 0.3)**2) + z", "c = x - 0.9", "d = z"], x=np.ones(2), c=np.ones(2)
+            ),
+            promotes=["*"],
+        )
+        p.model.add_design_var("x", lower=0.0, upper=2.0, ref0=0.1, ref=1.7)
+        p.model.add_design_var("z", lower=0.0, upper=5.0)
+        p.model.add_objective("y", ref=7.0)
+        p.model.add_constraint("c", upper=0.0)
+        p.model.add_constraint("d", lower=1.0, ref=3.0)
+        p.driver = Driver()
+        if autoscaler is not None:
+            p.driver.autoscaler = autoscaler
+        p.setup()
+        p.final_setup()
+        p.run_model()
+        return p
+
+    stock, flat = build(None), build(adapter.FlatAutoscaler())
+    assert isinstance(flat.driver.autoscaler, adapter.FlatAutoscaler)
+    meta = flat.driver.autoscaler._var_meta
+    assert {"design_var", "constraint", "objective"} <= set(meta), (
+        "Autoscaler._var_meta (the variables' metadata) is gone"
+    )
+    assert "total_scaler" in meta["design_var"]["x"] and "total_adder" in meta["design_var"]["x"]
+    for p in (stock, flat):
+        p.driver.design = p.driver.get_design_var_values()
+        p.driver.objs = p.driver.get_objective_values()
+        p.driver.cons = p.driver.get_constraint_values()
+    for attr in ("design", "objs", "cons"):
+        a, b = getattr(stock.driver, attr), getattr(flat.driver, attr)
+        assert a.keys() == b.keys()
+        for k in a:
+            assert np.array_equal(a[k], b[k]), (attr, k, a[k], b[k])
+    # and back: optimizer values unscaled into the model
+    rng = np.random.default_rng(0)
+    xs = rng.random(3)
+    for p in (stock, flat):
+        vec = p.driver._vectors["design_var"]
+        vec.set_data(xs.copy(), driver_scaling=True)
+        p.driver._set_design_vars(driver_scaling=True)
+    for name in ("x", "z"):
+        assert np.array_equal(stock.get_val(name), flat.get_val(name))

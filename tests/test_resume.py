@@ -19,6 +19,7 @@ import pytest
 from slv_mdao.adapter import read_driver_cases
 from slv_mdao.cli.main import main
 from slv_mdao.names import LOCK_FILE, RECORDER_FILE, REPLAY_SOURCE_FILE, RESULT_FILE
+from slv_mdao.optimization.recorder import COMMIT_EVERY_CASES
 
 EXE = str(Path(sys.executable).with_name("slv-mdao"))
 SETTINGS = {"MixedVariableGA": ("8", "20"), "PairNichingGA": ("10", "80")}
@@ -133,6 +134,10 @@ def resume_and_compare(out: Path, reference, algorithm: str) -> None:
         ("PairNichingGA", signal.SIGKILL, 95),  # during the first polish
         ("PairNichingGA", signal.SIGTERM, 300),
         ("PairNichingGA", signal.SIGKILL, 700),
+        # right after the first batch of commits: the cases recorded after it are lost
+        # with the process and evaluated again by the resume
+        ("MixedVariableGA", signal.SIGKILL, COMMIT_EVERY_CASES),
+        ("PairNichingGA", signal.SIGKILL, 2 * COMMIT_EVERY_CASES),
     ],
     ids=lambda v: getattr(v, "name", str(v)),
 )

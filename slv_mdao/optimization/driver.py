@@ -30,6 +30,7 @@ import numpy as np
 import openmdao.api as om
 
 from slv_mdao.adapter import (
+    FlatAutoscaler,
     GuardedDriverBase,
     clear_solver_print_stack,
     problem_of,
@@ -67,10 +68,13 @@ class RobustPymooDriver(GuardedDriverBase):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        # the stock scaling, applied to whole vectors (the same values, 50 us less a case)
+        self.autoscaler = FlatAutoscaler()
         self.failure_counts = {"analysis_error": 0, "other_exception": 0, "non_finite": 0}
         self._eval_meta = {"success": 1, "msg": ""}
         self._response_cache: dict = {}
         self.incumbent: dict | None = None
+        self._incumbent_g: np.ndarray | None = None  # the incumbent's g, flat
         self._tracking = False
         self._con_meta: dict = {}
         #: set by ``optimize``: SIGINT/SIGTERM requests, honoured after each recorded case
@@ -166,8 +170,8 @@ class RobustPymooDriver(GuardedDriverBase):
         objs = super().get_objective_values()
         cons = super().get_constraint_values()
         self._response_cache = {"obj": objs, "con": cons}
-        vals = list(objs.values()) + list(cons.values())
-        if not all(np.all(np.isfinite(v)) for v in vals):
+        vals = np.concatenate([np.ravel(v) for v in (*objs.values(), *cons.values())])
+        if not np.isfinite(vals).all():
             self.failure_counts["non_finite"] += 1
             self._eval_meta = {"success": 0, "msg": NON_FINITE_MSG}
             return
@@ -221,9 +225,11 @@ class RobustPymooDriver(GuardedDriverBase):
     def _track(self, objs: dict, cons: dict) -> None:
         """Keep the evaluation if it beats the incumbent (ties keep the earlier one)."""
         obj = float(np.sum([np.sum(v) for v in objs.values()]))
-        g = {k: float(np.asarray(v).ravel()[0]) for k, v in cons.items()}
+        g_arr = np.array([np.ravel(v)[0] for v in cons.values()], dtype=float)
         inc = self.incumbent
-        if inc is None or better(obj, g, inc["objective"], inc["constraints"]):
+        if inc is None or better(obj, g_arr, inc["objective"], self._incumbent_g):
+            g = dict(zip(cons, g_arr.tolist(), strict=True))
+            self._incumbent_g = g_arr
             prob = problem_of(self)
             # model values in model units: set back with prob.set_val, they reproduce the
             # evaluation bit for bit (no unit or scaling round trip)
