@@ -1,111 +1,247 @@
-"""Wall time of the paper-size GA run and the time per evaluation, split into parts.
+"""Time per evaluation in the GA loop, split into parts, and the paper-size run.
 
-Prints the medians of: one ``run_model`` of the MDF model (the model), each discipline's
-``compute``, the driver loop without a recorder, and the driver loop with the
-``SqliteRecorder`` (framework and recording), then the paper-size run (100 x 200) unless
-``--quick``.
+One run prints, side by side:
 
-Usage: ``python benchmarks/bench_optimize.py [--quick] [--repeat 200]``
+1. the parts of one evaluation, measured inside a GA run (PairNichingGA, recording on):
+   each discipline's ``compute`` (mean per evaluation), the whole model solve (disciplines
+   plus OpenMDAO's group/transfer overhead), the recording (driver ``record_iteration``
+   with the ``RunRecorder`` write), the driver's desvar/response handling and pymoo;
+2. the GA-loop time per evaluation, recording on and off: the median over generations of
+   (generation wall time / its evaluations), without instrumentation; wall and CPU time;
+3. the paper-size run (PairNichingGA 100 x 200, seed 1) unless ``--quick``: wall time,
+   evaluations, ms each, best design;
+4. the ratio to the 0.23 ms physics floor (a compact numba model of the same physics);
+5. the 2-rank MPI leg (``mpiexec -n 2 slv-mdao optimize ...``) when ``mpi4py`` and
+   ``petsc4py`` import and ``mpiexec`` is on PATH; otherwise the reason it is skipped.
+
+The machine is shared: CPU times (``time.process_time``) are printed next to wall times,
+since they do not count the time other jobs take the core.
+
+Usage: ``python benchmarks/bench_optimize.py [--quick] [--loop-pop 50] [--loop-gen 40]``
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
+import os
+import shutil
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
+from collections import defaultdict
 from pathlib import Path
-
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "paper_100kg_600km.toml"
+#: Compact numba model of the same physics (seven phases, same step counts), ms.
+PHYSICS_FLOOR_MS = 0.23
+#: Target of the GA-loop median per evaluation, recording on, one core (ms).
+TARGET_MS = 1.0
 
 
-def median_ms(fn, repeat):
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(ts)
+class GenerationClock:
+    """pymoo callback: wall and CPU time and evaluation count at each generation."""
+
+    def __init__(self):
+        from pymoo.core.callback import Callback
+
+        clock = self
+
+        class _Cb(Callback):
+            def notify(self, algorithm):
+                clock.marks.append(
+                    (time.perf_counter(), time.process_time(), algorithm.evaluator.n_eval)
+                )
+
+        self.callback = _Cb()
+        self.marks: list[tuple[float, float, int]] = []
+
+    def per_evaluation_ms(self) -> tuple[float, float, float]:
+        """(median wall, median CPU, mean wall) ms per evaluation over the generations."""
+        wall, cpu = [], []
+        for (w0, c0, n0), (w1, c1, n1) in zip(self.marks, self.marks[1:], strict=False):
+            if n1 > n0:
+                wall.append(1e3 * (w1 - w0) / (n1 - n0))
+                cpu.append(1e3 * (c1 - c0) / (n1 - n0))
+        (w0, _, n0), (w1, _, n1) = self.marks[0], self.marks[-1]
+        return statistics.median(wall), statistics.median(cpu), 1e3 * (w1 - w0) / (n1 - n0)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true", help="skip the paper-size run")
-    ap.add_argument("--repeat", type=int, default=200)
-    a = ap.parse_args()
-    from slv_mdao.case import load_case
+def ga_run(case, pop, gen, record: bool, out: Path, instrument=None):
+    """One PairNichingGA run through the driver; the generation clock and the driver."""
     from slv_mdao.model.problem import build_problem
-    from slv_mdao.optimization.run import optimize
-
-    case = load_case(CASE)
-    prob = build_problem(case)
-    prob.run_model()
-    rng = np.random.default_rng(0)
-
-    def model():
-        prob.set_val("coast2_time", 360 + 40 * rng.random())
-        prob.run_model()
-
-    t_model = median_ms(model, a.repeat)
-    print(f"prob.run_model (whole MDF model)  : {t_model:7.3f} ms median")
-    t_comps = 0.0
-    for name in (
-        "stage1",
-        "stage2",
-        "stage3",
-        "structure",
-        "mass",
-        "geometry",
-        "aero",
-        "trajectory",
-        "constraints",
-        "cost",
-        "schedule",
-    ):
-        comp = getattr(prob.model, name)
-        t = median_ms(comp._solve_nonlinear, a.repeat)
-        t_comps += t
-        print(f"  {name:<31} : {t:7.3f} ms")
-    print(f"  sum of the disciplines (model)  : {t_comps:7.3f} ms")
     from slv_mdao.optimization.recorder import RunRecorder
     from slv_mdao.optimization.run import make_driver
 
-    per = {}
+    clock = GenerationClock()
+    drv = make_driver(case, pop, gen, 1, "PairNichingGA", clock.callback)
+    if record:
+        drv.add_recorder(RunRecorder(str(out)))
+    prob = build_problem(case, driver=drv)
+    prob.final_setup()
+    if instrument is not None:
+        instrument(prob)
+    prob.run_driver()
+    prob.cleanup()
+    return clock, drv
+
+
+def parts_of_an_evaluation(case, pop, gen, tmp: Path) -> dict[str, float]:
+    """Mean CPU ms per evaluation of each part, from an instrumented GA run."""
+    from openmdao.core.explicitcomponent import ExplicitComponent
+
+    from slv_mdao.optimization.driver import RobustPymooDriver
+    from slv_mdao.optimization.recorder import RunRecorder
+
+    acc: dict[str, float] = defaultdict(float)
+    clock = time.process_time
+
+    def timed(fn, label):
+        def wrapper(*args, **kwargs):
+            t0 = clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                acc[label] += clock() - t0
+
+        return wrapper
+
+    def instrument(prob):
+        for comp in prob.model.system_iter(recurse=True, typ=ExplicitComponent):
+            if comp.pathname != "design":
+                comp.compute = timed(comp.compute, "compute " + comp.pathname)
+        model = prob.model
+        model.run_solve_nonlinear = timed(model.run_solve_nonlinear, "model solve")
+
+    saved = (RobustPymooDriver.record_iteration, RunRecorder.record_iteration_driver)
+    RobustPymooDriver.record_iteration = timed(saved[0], "recording (driver)")
+    RunRecorder.record_iteration_driver = timed(saved[1], "recording (SQLite write)")
+    try:
+        t0 = clock()
+        clk, drv = ga_run(case, pop, gen, True, tmp / "parts.sqlite", instrument)
+        total = clock() - t0
+    finally:
+        RobustPymooDriver.record_iteration, RunRecorder.record_iteration_driver = saved
+    n = drv.iter_count
+    parts = {k: 1e3 * v / n for k, v in acc.items()}
+    parts["whole loop"] = 1e3 * total / n
+    return parts
+
+
+def mpi_leg(tmp: Path) -> None:
+    """The 2-rank MPI run, or the reason it is skipped."""
+    # ---- MPI leg: 2 ranks (mpiexec -n 2 slv-mdao optimize ...) ----------------------------
+    missing = []
+    for mod in ("mpi4py", "petsc4py"):
+        try:
+            __import__(mod)
+        except ImportError:
+            missing.append(mod)
+    mpiexec = shutil.which("mpiexec")
+    if missing or mpiexec is None:
+        why = ", ".join(
+            [f"{m} does not import" for m in missing] + (["no mpiexec"] * (not mpiexec))
+        )
+        print(f"MPI leg (2 ranks)                 : skipped ({why})")
+        return
+    exe = str(Path(sys.executable).with_name("slv-mdao"))
+    cmd = [mpiexec]
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        cmd.append("--allow-run-as-root")
+    cmd += ["-n", "2", exe, "optimize", str(CASE), "--pop", "100", "--gen", "200"]
+    cmd += ["--seed", "1", "--out", str(tmp / "mpi"), "--quiet", "--no-report"]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
+        print(f"MPI leg (2 ranks)                 : failed, exit {proc.returncode}: {tail}")
+        return
+    print(f"MPI leg (2 ranks), paper-size run : {wall:7.1f} s wall (process start included)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="skip the paper-size and MPI runs")
+    ap.add_argument("--loop-pop", type=int, default=50, help="population of the loop runs")
+    ap.add_argument("--loop-gen", type=int, default=40, help="generations of the loop runs")
+    a = ap.parse_args()
+    from slv_mdao.case import load_case
+    from slv_mdao.optimization.run import optimize
+
+    case = load_case(CASE)
+    print(f"bench_optimize {datetime.date.today().isoformat()}, case {CASE.name}")
     with tempfile.TemporaryDirectory() as d:
-        for label, rec in (("no recorder", False), ("RunRecorder", True)):
-            drv = make_driver(case, 50, 20, 1, "MixedVariableGA")
-            if rec:
-                drv.add_recorder(RunRecorder(str(Path(d) / "b.sqlite")))
-            p = build_problem(case, driver=drv)
-            p.final_setup()
-            t0 = time.perf_counter()
-            p.run_driver()
-            per[label] = 1e3 * (time.perf_counter() - t0) / drv.iter_count
-            p.cleanup()
-            print(f"driver loop, {label:<20} : {per[label]:7.3f} ms per evaluation")
-    print(
-        f"split per evaluation: model {t_comps:.2f} ms, framework (OpenMDAO + pymoo) "
-        f"{per['no recorder'] - t_comps:.2f} ms, recording "
-        f"{per['RunRecorder'] - per['no recorder']:.2f} ms"
-    )
-    if not a.quick:
-        with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        ga_run(case, 10, 2, True, tmp / "warm.sqlite")  # compile and warm the caches
+
+        parts = parts_of_an_evaluation(case, a.loop_pop, a.loop_gen, tmp)
+        comps = {k[len("compute ") :]: v for k, v in parts.items() if k.startswith("compute ")}
+        t_comps = sum(comps.values())
+        print(
+            f"\n1. parts of one evaluation (PairNichingGA {a.loop_pop} x {a.loop_gen}, "
+            "recording on, CPU ms, mean per evaluation)"
+        )
+        for name, t in sorted(comps.items(), key=lambda kv: -kv[1]):
+            print(f"  {name:<31} : {t:7.3f}")
+        print(f"  sum of the disciplines' compute : {t_comps:7.3f}")
+        solve = parts["model solve"]
+        rec = parts["recording (driver)"]
+        print(f"  model solve (+ group overhead)  : {solve:7.3f}  ({solve - t_comps:.3f} overhead)")
+        print(
+            f"  recording                       : {rec:7.3f}  (SQLite write "
+            f"{parts['recording (SQLite write)']:.3f})"
+        )
+        rest = parts["whole loop"] - solve - rec
+        print(f"  driver + pymoo (the rest)       : {rest:7.3f}")
+        print(f"  whole loop                      : {parts['whole loop']:7.3f}")
+
+        loop = {}
+        for label, record in (("recording on", True), ("recording off", False)):
+            clk, _ = ga_run(case, a.loop_pop, a.loop_gen, record, tmp / f"{record}.sqlite")
+            loop[label] = clk.per_evaluation_ms()
+        print("\n2. GA loop per evaluation (median over generations; no instrumentation)")
+        for label, (wall, cpu, mean) in loop.items():
+            print(f"  {label:<31} : {wall:7.3f} ms wall, {cpu:.3f} ms CPU (mean {mean:.3f} wall)")
+        on_wall, on_cpu, _ = loop["recording on"]
+        print(
+            f"  recording costs                 : {on_wall - loop['recording off'][0]:7.3f} ms "
+            "wall per evaluation"
+        )
+        print(
+            f"  target {TARGET_MS:.1f} ms (recording on)     : ratio {on_wall / TARGET_MS:.2f} "
+            f"wall, {on_cpu / TARGET_MS:.2f} CPU"
+        )
+
+        if not a.quick:
             res = optimize(
                 case,
                 pop_size=100,
                 generations=200,
                 seed=1,
-                out_dir=Path(d) / "paper",
+                algorithm="PairNichingGA",
+                out_dir=tmp / "paper",
                 progress=False,
             )
+            best = res.get("best") or {}
+            motors = best.get("motors", {})
             print(
-                f"paper-size run 100 x 200          : {res['wall_time_s']:7.1f} s, "
-                f"{res['evaluations']} evaluations, {res['time_per_evaluation_ms']:.2f} ms each"
-                f" (target 60 s: ratio {res['wall_time_s'] / 60:.2f})"
+                f"\n3. paper-size run 100 x 200        : {res['wall_time_s']:7.1f} s, "
+                f"{res['evaluations']} evaluations, {res['time_per_evaluation_ms']:.2f} ms each; "
+                f"best {res.get('best_objective', float('nan')):.2f} kg {motors}"
             )
+        print(
+            f"\n4. physics floor {PHYSICS_FLOOR_MS} ms             : GA loop / floor "
+            f"{on_wall / PHYSICS_FLOOR_MS:.1f} (wall), {on_cpu / PHYSICS_FLOOR_MS:.1f} (CPU)"
+        )
+        print()
+        if a.quick:
+            print("MPI leg (2 ranks)                 : skipped (--quick)")
+        else:
+            mpi_leg(tmp)
 
 
 if __name__ == "__main__":

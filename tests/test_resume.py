@@ -130,7 +130,9 @@ def resume_and_compare(out: Path, reference, algorithm: str) -> None:
         ("MixedVariableGA", signal.SIGKILL, 1),  # right after the initial evaluation
         ("MixedVariableGA", signal.SIGKILL, 29),  # in the middle of a generation
         ("MixedVariableGA", signal.SIGINT, 60),
-        ("MixedVariableGA", signal.SIGTERM, 150),  # near the end
+        # late in its 153 cases (the poll sees the count at the recorder's commits, every
+        # COMMIT_EVERY_SECONDS or COMMIT_EVERY_CASES, so not in the very last cases)
+        ("MixedVariableGA", signal.SIGTERM, 80),
         ("PairNichingGA", signal.SIGKILL, 95),  # during the first polish
         ("PairNichingGA", signal.SIGTERM, 300),
         ("PairNichingGA", signal.SIGKILL, 700),

@@ -14,10 +14,10 @@ append and its index), a tenth of an evaluation; so the cases are committed in b
 :data:`COMMIT_EVERY_CASES`, or at the first case :data:`COMMIT_EVERY_SECONDS` after the last
 commit. No case is lost by a stop that Python sees: the driver commits the batch when its
 run ends for any reason (normal end, Ctrl-C/SIGTERM, a recorder fault, any exception), and
-so does :meth:`RunRecorder.shutdown`. A ``kill -9`` loses at most the last batch (at most a
-second of work): ``optimize --resume`` replays the committed cases and evaluates the lost
-ones again, so the resumed run records every case exactly once and ends as an
-uninterrupted one.
+so does :meth:`RunRecorder.shutdown`. A ``kill -9`` loses at most the last batch (a
+quarter of a second of work): ``optimize --resume`` replays the committed cases and
+evaluates the lost ones again, so the resumed run records every case exactly once and
+ends as an uninterrupted one.
 """
 
 from __future__ import annotations
@@ -26,8 +26,9 @@ from slv_mdao.adapter import ConfiguredSqliteRecorder
 
 #: Cases per commit: the commit cost becomes ~1 microsecond a case.
 COMMIT_EVERY_CASES = 100
-#: Longest time between two commits while cases are recorded (s): what a kill -9 can lose.
-COMMIT_EVERY_SECONDS = 1.0
+#: Longest time between two commits while cases are recorded (s): what a kill -9 can lose,
+#: and how late a reader (a progress poll) sees the count.
+COMMIT_EVERY_SECONDS = 0.25
 
 
 class RunRecorder(ConfiguredSqliteRecorder):
