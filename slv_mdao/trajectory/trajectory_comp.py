@@ -167,7 +167,6 @@ class TrajectoryComp(om.ExplicitComponent):
             self.add_output(name, val=0.0, units=units, desc=desc)
         # nothing declared, so nothing for check_partials to check
         exclude_from_check_partials(self)
-        self._layouts: dict = {}
 
     def _simulate(self, inputs: Any, record: bool):
         opt = self.options
@@ -186,31 +185,12 @@ class TrajectoryComp(om.ExplicitComponent):
             record=record,
         )
 
-    def _slices(self, vec) -> dict[str, slice]:
-        """Variable name -> slice of ``vec.asarray()``, from ``Vector.ranges`` (once per vector).
-
-        Reading and writing the flat array through these slices costs a fraction of a
-        microsecond a variable; ``vec[name]`` resolves the name every time (~2 us, 33 times
-        an evaluation here).
-        """
-        cached = self._layouts.get(id(vec))
-        if cached is not None and cached[0] is vec:
-            return cached[1]
-        skip = len(self.pathname) + 1 if self.pathname else 0
-        slices = {name[skip:]: slice(start, stop) for name, start, stop in vec.ranges()}
-        self._layouts[id(vec)] = (vec, slices)
-        return slices
-
     def compute(self, inputs, outputs) -> None:
         """Fly the trajectory and write the summary outputs."""
         self.flights += 1
-        values = inputs.asarray()
-        res, _ = self._simulate(
-            {name: values[s] for name, s in self._slices(inputs).items()}, record=False
-        )
-        out = outputs.asarray()
-        for name, s in self._slices(outputs).items():
-            out[s] = res[name]
+        res, _ = self._simulate(inputs, record=False)
+        for name in _OUTPUTS:
+            outputs[name] = res[name]
 
     def timeseries(self, inputs: Any) -> dict[str, np.ndarray]:
         """Time series of one flight with this component's options.
