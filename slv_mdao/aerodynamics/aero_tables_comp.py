@@ -55,8 +55,8 @@ class AeroTablesComp(om.ExplicitComponent):
     :class:`~slv_mdao.trajectory.trajectory_group.TrajectoryGroup` (``docs/derivatives.md``):
     partials of the ~5,500 table entries would never be used. The kernels are complex-step
     safe in all inputs (the grids are real options), so a group holding this component
-    alone can use ``approx_totals(method='cs')``. One compute takes about 0.6 ms on the
-    default grids.
+    alone can use ``approx_totals(method='cs')``. One compute takes about 0.3 ms on the
+    default grids (the terms that depend on the grids only are computed once per grid).
     """
 
     def initialize(self):
@@ -174,7 +174,7 @@ class AeroTablesComp(om.ExplicitComponent):
         The semi-total finite differences of ``TrajectoryGroup`` rerun this component for
         every perturbed input of the group; most of them are the trajectory's, which leave
         the geometry unchanged, so the tables of the previous call are reused (the build-up
-        takes about 1 ms, a flight about 0.3 ms).
+        takes about 0.3 ms, a flight about 0.3 ms).
         """
         values = inputs.asarray()
         if self._last is not None and np.array_equal(values, self._last[0]):
