@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import gc
 import os
 import shutil
 import statistics
@@ -76,6 +77,7 @@ def ga_run(case, pop, gen, record: bool, out: Path, instrument=None):
     from slv_mdao.optimization.recorder import RunRecorder
     from slv_mdao.optimization.run import make_driver
 
+    gc.collect()  # the previous runs' objects would make the collector's passes slower
     clock = GenerationClock()
     drv = make_driver(case, pop, gen, 1, "PairNichingGA", clock.callback)
     if record:
