@@ -228,12 +228,14 @@ def main() -> None:
                 out_dir=tmp / "paper",
                 progress=False,
             )
-            best = res.get("best") or {}
-            motors = best.get("motors", {})
+            from slv_mdao.names import MOTOR_SLOTS
+
+            design = (res.get("best") or {}).get("design", {})
+            motors = " + ".join(str(design.get(slot, "?")) for slot in MOTOR_SLOTS)
             print(
                 f"\n3. paper-size run 100 x 200        : {res['wall_time_s']:7.1f} s, "
                 f"{res['evaluations']} evaluations, {res['time_per_evaluation_ms']:.2f} ms each; "
-                f"best {res.get('best_objective', float('nan')):.2f} kg {motors}"
+                f"best {res.get('best_objective', float('nan')):.2f} kg, motors {motors}"
             )
         print(
             f"\n4. physics floor {PHYSICS_FLOOR_MS} ms             : GA loop / floor "
