@@ -21,6 +21,9 @@ upstream hook (private)                public method of ours
 ``Driver._problem`` (weak reference)   :func:`problem_of`
 ``Component._no_check_partials``       :func:`exclude_from_check_partials`
 ``SqliteRecorder._initialize_database``  ``ConfiguredSqliteRecorder.configure_connection``
+``SqliteRecorder.connection`` (commits)  ``ConfiguredSqliteRecorder.flush`` (batched commits)
+``Driver._rec_mgr`` (its recorders)    :func:`recorders_of`
+``Autoscaler._var_meta`` (scalers)     :class:`FlatAutoscaler` (``driver.autoscaler``)
 ``Survival._do`` (pymoo)               ``SurvivalBase.survive``
 pymooDriver's ``name__i`` variables    :func:`pymoo_variable_name`
 SqliteRecorder's table layout          :func:`read_driver_cases`
@@ -32,12 +35,15 @@ from __future__ import annotations
 
 import json
 import sqlite3
+import time
 import zlib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import openmdao.api as om
+from openmdao.drivers.autoscalers.autoscaler import Autoscaler
 from openmdao.utils.record_util import create_local_meta
 from pymoo.core.survival import Survival
 
@@ -182,8 +188,181 @@ class GuardedDriverBase(om.pymooDriver):
         return super()._get_name()
 
 
+def recorders_of(driver: om.Driver) -> list:
+    """The recorders attached to a driver (``driver.add_recorder``), in the order added.
+
+    OpenMDAO keeps them in the driver's private recording manager (``Driver._rec_mgr``,
+    a ``RecordingManager`` whose list is ``_recorders``); no public call lists them, and the
+    driver must flush a batching recorder when its run ends.
+    """
+    return list(driver._rec_mgr._recorders)
+
+
+class FlatAutoscaler(Autoscaler):
+    """OpenMDAO's default ``Autoscaler`` applied to whole vectors instead of name by name.
+
+    The stock autoscaler scales and unscales an optimizer vector one variable at a time
+    (``vec[name] /= scaler``: a lookup, a copy and a write per variable and call), about
+    50 microseconds per evaluation for 15 design variables and 14 constraints, 5 % of an
+    evaluation. This one gathers each vector's scalers and adders once into flat arrays
+    (by the vector's public ``metadata`` slices) and applies the same operations, in the
+    same order, on the whole array: the values are bit for bit the stock ones. A vector
+    without any scaler or adder (the constraints here) is left untouched. Set it with the
+    public ``driver.autoscaler = FlatAutoscaler()``.
+
+    ``Autoscaler._var_meta`` (the variables' metadata with the combined
+    ``total_scaler``/``total_adder``, set by ``Autoscaler.setup``) is private; the
+    stock scaling reads it the same way.
+    """
+
+    def setup(self, driver):
+        """As ``Autoscaler.setup``; the flat factors are gathered at first use."""
+        super().setup(driver)
+        self._flat: dict = {}
+
+    def _factors(self, vec) -> tuple:
+        key = vec.voi_type
+        factors = self._flat.get(key)
+        if factors is None or factors[0] != vec.asarray().size:
+            meta = self._var_meta[key]
+            n = vec.asarray().size
+            out = []
+            for field, neutral in (("total_scaler", 1.0), ("total_adder", 0.0)):
+                flat = np.full(n, neutral)
+                mask = np.zeros(n, dtype=bool)
+                for name, info in vec.metadata.items():
+                    value = meta[name][field]
+                    if value is not None:
+                        flat[info["slice"]] = value
+                        mask[info["slice"]] = True
+                if mask.all():
+                    out.append((flat, None))  # every entry has one: the whole array
+                elif mask.any():
+                    idx = np.flatnonzero(mask)
+                    out.append((flat[idx], idx))
+                else:
+                    out.append(None)
+            factors = (n, *out)
+            self._flat[key] = factors
+        return factors[1], factors[2]
+
+    @staticmethod
+    def _apply(arr, factor, op) -> None:
+        if factor is None:
+            return
+        values, idx = factor
+        if idx is None:
+            op(arr, values, out=arr)
+        else:
+            arr[idx] = op(arr[idx], values)
+
+    def _unscale(self, vec) -> None:
+        # x_model = x_optimizer / scaler - adder, as Autoscaler._apply_vec_unscaling
+        if not vec.driver_scaling:
+            return
+        scaler, adder = self._factors(vec)
+        arr = vec.asarray()
+        self._apply(arr, scaler, np.divide)
+        self._apply(arr, adder, np.subtract)
+        vec.driver_scaling = False
+
+    def _scale(self, vec) -> None:
+        # x_optimizer = (x_model + adder) * scaler, as Autoscaler._apply_vec_scaling
+        if vec.driver_scaling:
+            return
+        scaler, adder = self._factors(vec)
+        arr = vec.asarray()
+        self._apply(arr, adder, np.add)
+        self._apply(arr, scaler, np.multiply)
+        vec.driver_scaling = True
+
+    def apply_design_var_unscaling(self, vec) -> None:
+        """Unscale the design variables to model space (whole vector)."""
+        self._unscale(vec)
+
+    def apply_design_var_scaling(self, vec) -> None:
+        """Scale the design variables to optimizer space (whole vector)."""
+        self._scale(vec)
+
+    def apply_constraint_scaling(self, vec) -> None:
+        """Scale the constraints to optimizer space (whole vector)."""
+        self._scale(vec)
+
+    def apply_objective_scaling(self, vec) -> None:
+        """Scale the objectives to optimizer space (whole vector)."""
+        self._scale(vec)
+
+
+class _BatchedCommits:
+    """A SQLite connection whose ``with`` blocks (one per recorded case) commit in batches.
+
+    ``SqliteRecorder`` writes each case inside ``with self.connection as c:``, which
+    commits at the end of the block. This stand-in for the connection gives each block a
+    savepoint instead (a case that fails half-written is rolled back alone, the cases before
+    it stay) and commits when ``max_cases`` cases are pending or ``max_seconds`` have passed
+    since the last commit; :meth:`commit` commits the rest. Everything else goes to the
+    real connection.
+    """
+
+    def __init__(self, conn: sqlite3.Connection, max_cases: int, max_seconds: float) -> None:
+        self.raw = conn
+        self.max_cases = max_cases
+        self.max_seconds = max_seconds
+        self.pending = 0
+        self._last_commit = time.monotonic()
+
+    def __bool__(self) -> bool:
+        return True
+
+    def __getattr__(self, name):
+        return getattr(self.raw, name)
+
+    def __enter__(self) -> sqlite3.Connection:
+        if not self.raw.in_transaction:
+            self.raw.execute("BEGIN")
+        self.raw.execute("SAVEPOINT slv_mdao_case")
+        return self.raw
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is not None:
+            try:  # drop the half-written case, keep (and commit) the ones before it
+                self.raw.execute("ROLLBACK TO slv_mdao_case")
+                self.raw.execute("RELEASE slv_mdao_case")
+                self.commit()
+            except sqlite3.Error:  # the error already ended the transaction
+                pass
+            return False
+        self.raw.execute("RELEASE slv_mdao_case")
+        self.pending += 1
+        if (
+            self.pending >= self.max_cases
+            or time.monotonic() - self._last_commit >= self.max_seconds
+        ):
+            self.commit()
+        return False
+
+    def commit(self) -> None:
+        """Commit every pending case."""
+        if self.raw.in_transaction:
+            self.raw.commit()
+        self.pending = 0
+        self._last_commit = time.monotonic()
+
+
 class ConfiguredSqliteRecorder(om.SqliteRecorder):
-    """``om.SqliteRecorder`` whose database connections can be configured when opened."""
+    """``om.SqliteRecorder`` whose connections are configured when opened, commits batched.
+
+    Attributes
+    ----------
+    commit_every_cases : int
+        Commit after this many recorded cases (1, the default: every case, as
+        ``om.SqliteRecorder``).
+    commit_every_seconds : float
+        Commit at the first case recorded this long after the last commit (s).
+    """
+
+    commit_every_cases: int = 1
+    commit_every_seconds: float = 0.0
 
     def _initialize_database(self, comm):
         # SqliteRecorder._initialize_database opens the connections (on the recording rank);
@@ -191,11 +370,46 @@ class ConfiguredSqliteRecorder(om.SqliteRecorder):
         super()._initialize_database(comm)
         for conn in self.connections():
             self.configure_connection(conn)
+        # SqliteRecorder.connection is the connection every case is written through, as
+        # ``with self.connection as c:`` (one commit per case); the stand-in batches those
+        # commits. The metadata connection stays the real one (metadata commits at once).
+        if self.connection is not None and self.commit_every_cases > 1:
+            self.connection = _BatchedCommits(
+                self.connection, self.commit_every_cases, self.commit_every_seconds
+            )
+
+    def _raw_connection(self):
+        conn = getattr(self, "connection", None)
+        return conn.raw if isinstance(conn, _BatchedCommits) else conn
 
     def connections(self) -> list:
         """The open SQLite connections of this recorder (cases and metadata)."""
-        conns = [self.connection, getattr(self, "metadata_connection", None)]
+        conns = [self._raw_connection(), getattr(self, "metadata_connection", None)]
         return [c for i, c in enumerate(conns) if c is not None and c not in conns[:i]]
+
+    def pending_cases(self) -> int:
+        """Cases recorded but not yet committed (0 when every commit is at once)."""
+        conn = getattr(self, "connection", None)
+        return conn.pending if isinstance(conn, _BatchedCommits) else 0
+
+    def flush(self) -> None:
+        """Commit every recorded case now (a no-op when nothing is pending).
+
+        Raises
+        ------
+        sqlite3.Error
+            If the commit fails (the cases since the last commit are then not in the file).
+        """
+        conn = getattr(self, "connection", None)
+        if isinstance(conn, _BatchedCommits):
+            conn.commit()
+
+    def shutdown(self):
+        """Commit the pending cases, then close as ``om.SqliteRecorder`` does."""
+        self.flush()
+        # SqliteRecorder.shutdown compares and closes ``connection``: give it the real one
+        self.connection = self._raw_connection()
+        super().shutdown()
 
     def configure_connection(self, conn) -> None:
         """Configure one freshly opened connection (override)."""
