@@ -64,7 +64,7 @@ def main() -> None:
     )
     args = ap.parse_args()
     from slv_mdao.case import load_case
-    from slv_mdao.model.problem import evaluate, timeseries_of
+    from slv_mdao.model.results import evaluate, timeseries_of
 
     case = load_case(CASE)
     rows: list[tuple[str, str, str]] = []

@@ -7,10 +7,13 @@ import openmdao.api as om
 
 from slv_mdao.adapter import exclude_from_check_partials
 from slv_mdao.aerodynamics.body_buildup import launcher_aero_tables
+from slv_mdao.aerodynamics.buildup_kernel import PARAMETERS, aero_tables_kernel, grid_terms
 from slv_mdao.aerodynamics.grids import CONFIGURATIONS, DEFAULT_ALPHA_DEG, DEFAULT_MACH
 from slv_mdao.data.geometry import PAYLOAD_SECTION_LENGTH
 
 _N_CONFIG = len(CONFIGURATIONS)
+#: Position of the transition half-angle (deg input, rad kernel) in the kernel parameters.
+_ANGLE = PARAMETERS.index("transition_half_angle")
 
 
 class AeroTablesComp(om.ExplicitComponent):
@@ -55,8 +58,12 @@ class AeroTablesComp(om.ExplicitComponent):
     :class:`~slv_mdao.trajectory.trajectory_group.TrajectoryGroup` (``docs/derivatives.md``):
     partials of the ~5,500 table entries would never be used. The kernels are complex-step
     safe in all inputs (the grids are real options), so a group holding this component
-    alone can use ``approx_totals(method='cs')``. One compute takes about 0.3 ms on the
-    default grids (the terms that depend on the grids only are computed once per grid).
+    alone can use ``approx_totals(method='cs')``.
+
+    Real inputs go through the compiled :func:`~slv_mdao.aerodynamics.buildup_kernel.
+    aero_tables_kernel` (about 0.03 ms on the default grids, the grid terms computed once at
+    setup); complex-stepped inputs through the numpy build-up it reproduces to 1e-12
+    (about 0.3 ms).
     """
 
     def initialize(self):
@@ -167,6 +174,9 @@ class AeroTablesComp(om.ExplicitComponent):
         # nothing declared, so nothing for check_partials to check
         exclude_from_check_partials(self)
         self._last = None  # (inputs, CD, CL, reference_area) of the last build-up
+        mach = np.asarray(self.options["mach"], dtype=float)
+        self._grid = (mach, *grid_terms(mach, np.deg2rad(self.options["alpha_deg"])))
+        self._index = None  # where each kernel parameter sits in inputs.asarray()
 
     def compute(self, inputs, outputs):
         """Build the tables for the current geometry (reused if the inputs are unchanged).
@@ -186,8 +196,49 @@ class AeroTablesComp(om.ExplicitComponent):
         outputs["CL"] = cl
         outputs["reference_area"] = s_ref
 
+    @staticmethod
+    def _parameter_index(inputs, values):
+        """Positions of the kernel's :data:`PARAMETERS` in ``inputs.asarray()``.
+
+        The flat vector holds the inputs one after the other in the order the vector lists
+        them; the positions so found are checked once against the values read by name (the
+        only by-name reads of the component).
+        """
+        offsets, start = {}, 0
+        for name in inputs:
+            size = np.size(inputs[name])
+            offsets[name] = range(start, start + size)
+            start += size
+        if start != values.size:
+            raise RuntimeError("AeroTablesComp: inputs vector layout is not the declared one")
+        index = []
+        for name in PARAMETERS:
+            base, _, k = name.rpartition("_")
+            if name not in offsets and base in offsets:
+                index.append(offsets[base][int(k)])
+            else:
+                index.append(offsets[name][0])
+        index = np.array(index)
+        named = [np.ravel(inputs[n])[0] for n in PARAMETERS[:12]]
+        named += list(np.ravel(inputs["nozzle_exit_area_ratio"]))
+        named += [np.ravel(inputs[n])[0] for n in PARAMETERS[15:]]
+        if not np.array_equal(values[index], np.array(named)):
+            raise RuntimeError("AeroTablesComp: inputs vector layout is not the declared one")
+        return index
+
     def _build(self, inputs):
-        """CD, CL and reference areas from the build-up."""
+        """CD, CL and reference areas: compiled kernel for real inputs, numpy for complex."""
+        values = inputs.asarray()
+        if np.iscomplexobj(values):
+            return self._build_reference(inputs)
+        if self._index is None:
+            self._index = self._parameter_index(inputs, values)
+        p = values[self._index]
+        p[_ANGLE] = p[_ANGLE] * (np.pi / 180.0)
+        return aero_tables_kernel(p, *self._grid)
+
+    def _build_reference(self, inputs):
+        """CD, CL and reference areas from the numpy build-up (complex-step safe)."""
         return launcher_aero_tables(
             self.options["mach"],
             self.options["alpha_deg"],
