@@ -7,7 +7,7 @@ import openmdao.api as om
 
 from slv_mdao.adapter import exclude_from_check_partials
 from slv_mdao.aerodynamics.body_buildup import launcher_aero_tables
-from slv_mdao.aerodynamics.buildup_kernel import PARAMETERS, aero_tables_kernel, grid_terms
+from slv_mdao.aerodynamics.buildup_kernel import PARAMETERS, aero_tables, grid_terms
 from slv_mdao.aerodynamics.grids import CONFIGURATIONS, DEFAULT_ALPHA_DEG, DEFAULT_MACH
 from slv_mdao.data.geometry import PAYLOAD_SECTION_LENGTH
 
@@ -60,10 +60,9 @@ class AeroTablesComp(om.ExplicitComponent):
     safe in all inputs (the grids are real options), so a group holding this component
     alone can use ``approx_totals(method='cs')``.
 
-    Real inputs go through the compiled :func:`~slv_mdao.aerodynamics.buildup_kernel.
-    aero_tables_kernel` (about 0.03 ms on the default grids, the grid terms computed once at
-    setup); complex-stepped inputs through the numpy build-up it reproduces to 1e-12
-    (about 0.3 ms).
+    Real inputs go through :func:`~slv_mdao.aerodynamics.buildup_kernel.aero_tables`
+    (compiled loops, about 0.05 ms on the default grids), which gives the numpy build-up's
+    tables bit for bit; complex-stepped inputs through the numpy build-up (about 0.3 ms).
     """
 
     def initialize(self):
@@ -174,8 +173,7 @@ class AeroTablesComp(om.ExplicitComponent):
         # nothing declared, so nothing for check_partials to check
         exclude_from_check_partials(self)
         self._last = None  # (inputs, CD, CL, reference_area) of the last build-up
-        mach = np.asarray(self.options["mach"], dtype=float)
-        self._grid = (mach, *grid_terms(mach, np.deg2rad(self.options["alpha_deg"])))
+        self._grid = grid_terms(self.options["mach"], self.options["alpha_deg"])
         self._index = None  # where each kernel parameter sits in inputs.asarray()
 
     def compute(self, inputs, outputs):
@@ -235,7 +233,7 @@ class AeroTablesComp(om.ExplicitComponent):
             self._index = self._parameter_index(inputs, values)
         p = values[self._index]
         p[_ANGLE] = p[_ANGLE] * (np.pi / 180.0)
-        return aero_tables_kernel(p, *self._grid)
+        return aero_tables(p, self._grid)
 
     def _build_reference(self, inputs):
         """CD, CL and reference areas from the numpy build-up (complex-step safe)."""

@@ -1,37 +1,35 @@
-"""Compiled (numba) form of the launcher aerodynamic build-up, for real inputs.
+"""Fast form of the launcher aerodynamic build-up, for real inputs: the same numbers, bit for bit.
 
 :func:`~slv_mdao.aerodynamics.body_buildup.launcher_aero_tables` is the reference: its
-numpy kernels state each term with its physical source and are tested term by term against
-independent physics, and they stay complex-step safe. One evaluation of it is some 300 small
-numpy operations on arrays of ~60 Mach numbers, so its cost is the numpy call overhead, not
-the arithmetic. :func:`aero_tables_kernel` computes the same tables, term for term and in the
-same order of operations, in one compiled loop over the Mach grid; the tests hold the two to
-1e-12 relative on random geometries. It takes real numbers only: the component falls back to
-the numpy build-up under complex step.
+numpy kernels state each term with its physical source, are tested term by term against
+independent physics and stay complex-step safe. One evaluation of it is some 300 small
+numpy operations on arrays of ~60 Mach numbers, so its cost is numpy's per-call overhead,
+not the arithmetic. :func:`aero_tables` computes the same tables with about a dozen numpy
+calls and two compiled (numba) loops:
 
-The parameter vector of the kernel (one array, to keep the call cheap) is laid out as
-:data:`PARAMETERS` names it.
+* every transcendental function of a design-dependent quantity (``arcsin``, ``arctan``,
+  ``log``, ``log10``, ``exp``, powers) is evaluated by the same numpy call on the same
+  operand type as in the reference, gathered over the three configurations: numpy's
+  vectorised implementations (SIMD on this hardware) round differently from the C library
+  that compiled code calls, so computing them in numba would move the tables by an ulp and,
+  through the gradient polish of the search, change an optimization's path;
+* the terms of the (fixed) grids are the reference's own cached values;
+* everything else (the geometry, the sums and products of the build-up, the normal force
+  and the wind axes) is IEEE arithmetic and ``sqrt``, correctly rounded in numpy and in
+  numba alike, in the reference's order of operations, in two compiled loops.
+
+The tests hold :func:`aero_tables` equal to the reference, bit for bit, on random
+geometries. Complex-stepped inputs go through the reference.
 """
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
-# the physical constants live in body_buildup; numba freezes them in at compile time
-from slv_mdao.aerodynamics.body_buildup import (
-    DIAMETER_STEP_EPS,
-    GAMMA,
-    RECOVERY_FACTOR,
-    SEA_LEVEL_RE_PER_M_PER_MACH,
-    TRANSONIC_ONSET_MACH,
-    TRANSONIC_ONSET_WIDTH,
-    VISCOSITY_EXPONENT,
-)
+from slv_mdao.aerodynamics import body_buildup as bb
 
-#: Order of the entries of the kernel's parameter vector (SI units, angles in rad).
+#: Order of the entries of the parameter vector of :func:`aero_tables` (SI, angles in rad).
 PARAMETERS = (
     "nose_length",
     "fairing_diameter",
@@ -53,12 +51,16 @@ PARAMETERS = (
     "density_scale_height",
 )
 
+#: Columns of the per-configuration geometry of :func:`_geometry`.
+_LENGTH, _D_MAX, _S_REF, _WETTED, _PLANFORM, _BASE, _NOSE_AREA, _NOSE_FINENESS = range(8)
+
 _PI = np.pi
+_EPS = bb.DIAMETER_STEP_EPS
 
 
 @numba.njit(cache=True, inline="always")
 def _smooth_abs(x, eps):
-    return x * x / math.sqrt(x * x + eps * eps)
+    return x * x / np.sqrt(x * x + eps * eps)
 
 
 @numba.njit(cache=True, inline="always")
@@ -66,153 +68,185 @@ def _smooth_max(a, b, eps):
     return 0.5 * (a + b + _smooth_abs(a - b, eps))
 
 
-@numba.njit(cache=True, inline="always")
-def _soft_max(a, b, width):
-    return 0.5 * (a + b + math.sqrt((a - b) ** 2 + width**2))
+@numba.njit(cache=True)
+def _geometry(p, ogive_wetted, ogive_planform, tan_t, sin_t):
+    """``stack_geometry`` of the three configurations (the ogive's own terms given).
 
-
-@numba.njit(cache=True, inline="always")
-def _smooth_step(x, x0, width):
-    return 0.5 * (1.0 + math.tanh((x - x0) / width))
+    Returns the (3, 8) scalars (columns ``_LENGTH`` ...), the (3, 3) annulus areas of the
+    transitions and their number per configuration.
+    """
+    geo = np.empty((3, 8))
+    annuli = np.zeros((3, 3))
+    n_annuli = np.zeros(3, dtype=np.int64)
+    diameters = np.empty(4)
+    lengths = np.empty(4)
+    for c in range(3):
+        if c < 2:
+            n = 4 - c
+            diameters[0], diameters[1], diameters[2], diameters[3] = p[1], p[3], p[5], p[7]
+            lengths[0], lengths[1], lengths[2], lengths[3] = p[2], p[4], p[6], p[8]
+            d0 = p[1]
+            wetted = ogive_wetted
+            planform = ogive_planform
+            length = p[0]
+            nose_fineness = p[0] / d0
+        else:
+            n = 2
+            diameters[0], diameters[1] = p[3], p[3]
+            lengths[0], lengths[1] = p[9], p[4]
+            d0 = p[3]
+            r = 0.5 * d0
+            wetted = 2.0 * _PI * r * r - _PI * d0 * r
+            planform = 0.5 * _PI * r * r - d0 * r
+            length = 0.0 * d0
+            nose_fineness = 0.5 + 0.0 * d0
+        d_max = d0
+        for i in range(n):
+            d = diameters[i]
+            ell = lengths[i]
+            wetted = wetted + _PI * d * ell
+            planform = planform + d * ell
+            length = length + ell
+            d_max = _smooth_max(d_max, d, _EPS)
+            if i > 0:
+                d_up = diameters[i - 1]
+                dr = _smooth_abs(0.5 * (d - d_up), _EPS)
+                l_t = dr / tan_t
+                d_big = _smooth_max(d, d_up, _EPS)
+                slant = dr / sin_t
+                wetted = wetted + 0.5 * _PI * (d + d_up) * slant - _PI * d_big * l_t
+                planform = planform + (0.5 * (d + d_up) - d_big) * l_t
+                annuli[c, i - 1] = 0.25 * _PI * (d + d_up) * 2.0 * dr
+        n_annuli[c] = n - 1
+        d_base = diameters[n - 1]
+        geo[c, _LENGTH] = length
+        geo[c, _D_MAX] = d_max
+        geo[c, _S_REF] = 0.25 * _PI * d_max * d_max
+        geo[c, _WETTED] = wetted
+        geo[c, _PLANFORM] = planform
+        geo[c, _BASE] = 0.25 * _PI * d_base * d_base
+        geo[c, _NOSE_AREA] = 0.25 * _PI * d0 * d0
+        geo[c, _NOSE_FINENESS] = nose_fineness
+    return geo, annuli, n_annuli
 
 
 @numba.njit(cache=True)
-def _stagnation_pressure_coefficient(m):
-    g = GAMMA
-    m2 = m * m
-    sub = 1.0 + m2 / 4.0 + (2.0 - g) * m2**2 / 24.0 + (2.0 - g) * (3.0 - 2.0 * g) * m2**3 / 192.0
-    ms2 = _soft_max(m, 1.0, 0.01) ** 2
-    p02 = ((g + 1.0) ** 2 * ms2 / (4.0 * g * ms2 - 2.0 * (g - 1.0))) ** (g / (g - 1.0)) * (
-        (1.0 - g + 2.0 * g * ms2) / (g + 1.0)
-    )
-    sup = 2.0 * (p02 - 1.0) / (g * ms2)
-    w = _smooth_step(m, 1.0, 0.05)
-    return (1.0 - w) * sub + w * sup
+def _tables(
+    p,
+    geo,
+    annuli,
+    n_annuli,
+    cf,
+    ff_a,
+    ff_b,
+    log_fineness,
+    nose_angle_169,
+    theta_169,
+    subsonic,
+    mach_term,
+    onset,
+    hemi,
+    coast,
+    potential,
+    viscous,
+    cos_a,
+    sin_a,
+):
+    """The build-up's sums and products, normal force and wind axes (IEEE arithmetic)."""
+    n_m = cf.shape[1]
+    n_a = cos_a.shape[0]
+    b = p[11]
+    b2 = b * b
+    cd_out = np.empty((3, 2, n_m, n_a))
+    cl_out = np.empty((3, n_m, n_a))
+    s_refs = np.empty(3)
+    for c in range(3):
+        s_ref = geo[c, _S_REF]
+        s_refs[c] = s_ref
+        wetted = geo[c, _WETTED]
+        nose_area = geo[c, _NOSE_AREA]
+        exit_ratio = p[12 + c]
+        ff = 1.0 + 1.5 * ff_a[c] + 7.0 * ff_b[c]
+        b_ratio = geo[c, _BASE] / s_ref
+        crossflow = (0.44 + 0.10 * log_fineness[c]) * (geo[c, _PLANFORM] / s_ref)
+        for i in range(n_m):
+            ff_m = 1.0 + (ff - 1.0) * subsonic[i]
+            friction = cf[c, i] * ff_m * wetted / s_ref
+            if c < 2:
+                nose_cd = (1.0 - b2) * (mach_term[i] * nose_angle_169[c] * onset[i])
+                nose_cd = nose_cd + b2 * hemi[i]
+                nose = nose_cd * nose_area / s_ref
+            else:
+                nose = hemi[i] * nose_area / s_ref
+            trans = 0.0 * friction
+            cone = mach_term[i] * theta_169 * onset[i]
+            for k in range(n_annuli[c]):
+                trans = trans + cone * annuli[c, k] / s_ref
+            base_coast = coast[i] * (1.0 - 0.0) * b_ratio
+            base_fire = coast[i] * (1.0 - exit_ratio) * b_ratio
+            common = friction + nose + trans
+            ca_off = common + base_coast
+            ca_on = common + base_fire
+            for j in range(n_a):
+                cn = b_ratio * potential[j] + crossflow * viscous[i, j]
+                sa = sin_a[j]
+                ca = cos_a[j]
+                cl_out[c, i, j] = cn * ca - ca_off * sa
+                cd_out[c, 0, i, j] = cn * sa + ca_off * ca
+                cd_out[c, 1, i, j] = cn * sa + ca_on * ca
+    return cd_out, cl_out, s_refs
 
 
-@numba.njit(cache=True)
-def _geometry(kind, nose_length, diameters, lengths, tan_t, sin_t):
-    """Scalars of ``stack_geometry`` and the transitions' annulus areas (kind 0 ogive)."""
-    d0 = diameters[0]
-    if kind == 0:
-        big_l = nose_length
-        r = 0.5 * d0
-        rho = (r * r + big_l * big_l) / (2.0 * r)
-        phi0 = math.asin(big_l / rho)
-        wetted = 2.0 * _PI * rho * (big_l + (r - rho) * phi0)
-        planform = 2.0 * (
-            0.5 * big_l * math.sqrt(rho * rho - big_l * big_l)
-            + 0.5 * rho * rho * phi0
-            + (r - rho) * big_l
-        )
-        length = nose_length
-        nose_fineness = nose_length / d0
-    else:
-        r = 0.5 * d0
-        wetted = 2.0 * _PI * r * r - _PI * d0 * r
-        planform = 0.5 * _PI * r * r - d0 * r
-        length = 0.0 * d0
-        nose_fineness = 0.5 + 0.0 * d0
-    d_max = d0
-    n = diameters.shape[0]
-    annuli = np.empty(max(n - 1, 0))
-    for i in range(n):
-        d = diameters[i]
-        ell = lengths[i]
-        wetted = wetted + _PI * d * ell
-        planform = planform + d * ell
-        length = length + ell
-        d_max = _smooth_max(d_max, d, DIAMETER_STEP_EPS)
-        if i > 0:
-            d_up = diameters[i - 1]
-            dr = _smooth_abs(0.5 * (d - d_up), DIAMETER_STEP_EPS)
-            l_t = dr / tan_t
-            d_big = _smooth_max(d, d_up, DIAMETER_STEP_EPS)
-            slant = dr / sin_t
-            wetted = wetted + 0.5 * _PI * (d + d_up) * slant - _PI * d_big * l_t
-            planform = planform + (0.5 * (d + d_up) - d_big) * l_t
-            annuli[i - 1] = 0.25 * _PI * (d + d_up) * 2.0 * dr
-    d_base = diameters[n - 1]
-    s_ref = 0.25 * _PI * d_max * d_max
-    base_area = 0.25 * _PI * d_base * d_base
-    nose_area = 0.25 * _PI * d0 * d0
-    return length, d_max, s_ref, wetted, planform, base_area, nose_area, nose_fineness, annuli
-
-
-#: Rows of the per-Mach grid terms of :func:`grid_terms`.
-_M_F, _CUTOFF, _T_STAR, _RE_FACTOR, _SUBSONIC, _ONSET, _MACH_TERM, _HEMI, _COAST = range(9)
-
-
-@numba.njit(cache=True)
-def grid_terms(mach, alpha_rad):
-    """Terms of the build-up that depend on the (fixed, real) grids only.
+def grid_terms(mach: np.ndarray, alpha_deg: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The grid-only terms of the reference build-up (its own cached values).
 
     Parameters
     ----------
     mach : numpy.ndarray
         Mach grid (-), (n_mach,).
-    alpha_rad : numpy.ndarray
-        Angle-of-attack grid (rad), (n_alpha,).
+    alpha_deg : numpy.ndarray
+        Angle-of-attack grid (deg), (n_alpha,).
 
     Returns
     -------
-    per_mach : numpy.ndarray
-        (9, n_mach): floored Mach, roughness cut-off Mach factor, Eckert ``T*/T_e`` and
-        ``(T*/T_e)^-(1+omega)``, subsonic weight of the form factor, transonic onset,
-        ``1.59 + 1.83/M_s^2``, hemisphere forebody drag, coasting base drag.
-    per_alpha : numpy.ndarray
-        (3, n_alpha): ``cos a``, ``sin a``, ``sin(2a) cos(a/2)``.
-    viscous : numpy.ndarray
-        (n_mach, n_alpha): crossflow shape ``Cdc(M sin|a|) sin(a)|sin(a)|``.
+    tuple of numpy.ndarray
+        Mach grid, floored Mach, cut-off Mach factor, ``T*/T_e``, ``(T*/T_e)^-(1+omega)``,
+        subsonic weight, ``1.59 + 1.83/M_s^2``, transonic onset, hemisphere drag, coasting
+        base drag, slender-body and crossflow shapes, ``cos a``, ``sin a``.
     """
-    n_m = mach.shape[0]
-    n_a = alpha_rad.shape[0]
-    per_mach = np.empty((9, n_m))
-    per_alpha = np.empty((3, n_a))
-    viscous = np.empty((n_m, n_a))
-    for j in range(n_a):
-        a = alpha_rad[j]
-        per_alpha[0, j] = math.cos(a)
-        per_alpha[1, j] = math.sin(a)
-        per_alpha[2, j] = math.sin(2.0 * a) * math.cos(0.5 * a)
-    for i in range(n_m):
-        m = mach[i]
-        per_mach[_M_F, i] = math.sqrt(m * m + 0.1**2)
-        per_mach[_CUTOFF, i] = _soft_max(44.62 / 38.21 * m**1.16, 1.0, 0.05)
-        m2 = m**2
-        t_aw = 1.0 + RECOVERY_FACTOR * 0.5 * (GAMMA - 1.0) * m2
-        t_star = 0.5 + 0.039 * m2 + 0.5 * t_aw
-        per_mach[_T_STAR, i] = t_star
-        per_mach[_RE_FACTOR, i] = t_star ** (-(1.0 + VISCOSITY_EXPONENT))
-        per_mach[_SUBSONIC, i] = 1.0 - _smooth_step(m, 1.0, 0.1)
-        m_s = _soft_max(m, 1.0, 0.05)
-        onset = _smooth_step(m, TRANSONIC_ONSET_MACH, TRANSONIC_ONSET_WIDTH)
-        per_mach[_ONSET, i] = onset
-        per_mach[_MACH_TERM, i] = 1.59 + 1.83 / m_s**2
-        per_mach[_HEMI, i] = 0.5 * _stagnation_pressure_coefficient(m_s) * onset
-        w = _smooth_step(m, 1.0, 0.05)
-        per_mach[_COAST, i] = (1.0 - w) * (0.12 + 0.13 * m * m) + w * 0.25 / m_s
-        for j in range(n_a):
-            sa = per_alpha[1, j]
-            mc = m * abs(sa)
-            wc = 0.35 if mc < 1.0 else 1.2
-            cdc = 1.2 + 0.8 * math.exp(-(((mc - 1.0) / wc) ** 2))
-            viscous[i, j] = cdc * sa * abs(sa)
-    return per_mach, per_alpha, viscous
+    m = np.asarray(mach, dtype=float)
+    a = np.deg2rad(np.asarray(alpha_deg, dtype=float))
+    t_star, re_factor = bb._eckert_reference_temperature(m)
+    mach_term, onset = bb._cone_wave_mach_terms(m)
+    potential, viscous = bb._normal_force_shapes(a, m)
+    cos_a, sin_a = bb._cos_sin(a)
+    return (
+        m,
+        bb._floored_mach(m, 0.1),
+        bb._cutoff_mach_factor(m),
+        t_star,
+        re_factor,
+        bb._subsonic_weight(m),
+        mach_term,
+        onset,
+        bb._hemisphere_forebody_drag(m),
+        bb._coast_base_drag(m),
+        np.ascontiguousarray(potential[0]),
+        np.ascontiguousarray(viscous),
+        cos_a,
+        sin_a,
+    )
 
 
-@numba.njit(cache=True)
-def aero_tables_kernel(p, mach, per_mach, per_alpha, viscous):
-    """Drag and lift tables of the three configurations, as ``launcher_aero_tables``.
+def aero_tables(p: np.ndarray, grid: tuple[np.ndarray, ...]):
+    """The tables of the reference ``launcher_aero_tables``, bit for bit (real inputs).
 
     Parameters
     ----------
     p : numpy.ndarray
-        Parameters in the order of :data:`PARAMETERS`, (18,).
-    mach : numpy.ndarray
-        Mach grid (-), (n_mach,).
-    per_mach, per_alpha, viscous : numpy.ndarray
-        The grid terms of :func:`grid_terms`.
+        Parameters in the order of :data:`PARAMETERS`, (18,), float.
+    grid : tuple of numpy.ndarray
+        :func:`grid_terms` of the Mach and alpha grids.
 
     Returns
     -------
@@ -223,84 +257,51 @@ def aero_tables_kernel(p, mach, per_mach, per_alpha, viscous):
     reference_area : numpy.ndarray
         (3,).
     """
-    n_m = per_mach.shape[1]
-    n_a = per_alpha.shape[1]
-    nose_length = p[0]
+    (m, m_f, cutoff, t_star, re_factor, subsonic, mach_term, onset, hemi, coast) = grid[:10]
+    potential, viscous, cos_a, sin_a = grid[10:]
+    # each transcendental below is the reference's numpy call on the same operand type
+    # (0-d arrays and arrays give the same elements; numpy float64 scalars take the C
+    # library's pow, as ``**`` on them does in the reference)
+    ell = np.asarray(p[0])
+    r = 0.5 * np.asarray(p[1])
+    rho = (r * r + ell * ell) / (2.0 * r)
+    phi0 = np.arcsin(ell / rho)
+    ogive_wetted = 2.0 * np.pi * rho * (ell + (r - rho) * phi0)
+    ogive_planform = 2.0 * (
+        0.5 * ell * np.sqrt(rho * rho - ell * ell) + 0.5 * rho * rho * phi0 + (r - rho) * ell
+    )
     theta = p[10]
-    bluntness = p[11]
+    geo, annuli, n_annuli = _geometry(
+        p, float(ogive_wetted), float(ogive_planform), float(np.tan(theta)), float(np.sin(theta))
+    )
+    length = geo[:, _LENGTH]
+    fineness = length / geo[:, _D_MAX]
     roughness = p[15]
-    k_h = p[16]
-    scale_h = p[17]
-    tan_t = math.tan(theta)
-    sin_t = math.sin(theta)
-    theta_169 = theta**1.69
-    b2 = bluntness**2
-    cd_out = np.empty((3, 2, n_m, n_a))
-    cl_out = np.empty((3, n_m, n_a))
-    s_refs = np.empty(3)
-    for c in range(3):
-        if c == 0:
-            diameters = np.array([p[1], p[3], p[5], p[7]])
-            lengths = np.array([p[2], p[4], p[6], p[8]])
-            kind = 0
-        elif c == 1:
-            diameters = np.array([p[1], p[3], p[5]])
-            lengths = np.array([p[2], p[4], p[6]])
-            kind = 0
-        else:
-            diameters = np.array([p[3], p[3]])
-            lengths = np.array([p[9], p[4]])
-            kind = 1
-        length, d_max, s_ref, wetted, planform, base_area, nose_area, nose_fineness, annuli = (
-            _geometry(kind, nose_length, diameters, lengths, tan_t, sin_t)
-        )
-        s_refs[c] = s_ref
-        exit_ratio = p[12 + c]
-        # terms of the vehicle only
-        length_over_k = (length / roughness) ** 1.053
-        fineness = length / d_max
-        ff = 1.0 + 1.5 * fineness**-1.5 + 7.0 * fineness**-3
-        nose_angle_169 = math.atan(0.5 / nose_fineness) ** 1.69
-        b_ratio = base_area / s_ref
-        eta = 0.44 + 0.10 * math.log(length / d_max)
-        crossflow = eta * (planform / s_ref)
-        for i in range(n_m):
-            m = mach[i]
-            # friction
-            rho_ratio = math.exp(-k_h * m / scale_h)
-            re = SEA_LEVEL_RE_PER_M_PER_MACH * per_mach[_M_F, i] * rho_ratio * length
-            re_cut = 38.21 * length_over_k * per_mach[_CUTOFF, i]
-            re_eff = (re**-4.0 + re_cut**-4.0) ** (-1.0 / 4.0)
-            re_star = re_eff * per_mach[_RE_FACTOR, i]
-            cf = 0.455 / (math.log10(re_star) ** 2.58) / per_mach[_T_STAR, i]
-            ff_m = 1.0 + (ff - 1.0) * per_mach[_SUBSONIC, i]
-            friction = cf * ff_m * wetted / s_ref
-            # wave drag of the nose and the transitions, blunt forebody
-            onset = per_mach[_ONSET, i]
-            mach_term = per_mach[_MACH_TERM, i]
-            hemi = per_mach[_HEMI, i]
-            if kind == 0:
-                nose_cd = (1.0 - b2) * (mach_term * nose_angle_169 * onset) + b2 * hemi
-                nose = nose_cd * nose_area / s_ref
-            else:
-                nose = hemi * nose_area / s_ref
-            trans = 0.0 * friction
-            cone = mach_term * theta_169 * onset
-            for annulus in annuli:
-                trans = trans + cone * annulus / s_ref
-            # base, coasting and firing
-            coast = per_mach[_COAST, i]
-            base_coast = coast * (1.0 - 0.0) * b_ratio
-            base_fire = coast * (1.0 - exit_ratio) * b_ratio
-            common = friction + nose + trans
-            ca_off = common + base_coast
-            ca_on = common + base_fire
-            # normal force, wind axes
-            for j in range(n_a):
-                sa = per_alpha[1, j]
-                ca = per_alpha[0, j]
-                cn = b_ratio * per_alpha[2, j] + crossflow * viscous[i, j]
-                cl_out[c, i, j] = cn * ca - ca_off * sa
-                cd_out[c, 0, i, j] = cn * sa + ca_off * ca
-                cd_out[c, 1, i, j] = cn * sa + ca_on * ca
-    return cd_out, cl_out, s_refs
+    length_ratio = np.array([(length[c] / roughness) ** 1.053 for c in range(3)])
+    rho_ratio = np.exp(-p[16] * m / p[17])
+    re = bb.SEA_LEVEL_RE_PER_M_PER_MACH * m_f * rho_ratio * length[:, None]
+    re_cut = 38.21 * length_ratio[:, None] * cutoff
+    re_eff = (re**-4.0 + re_cut**-4.0) ** (-1.0 / 4.0)
+    cf = 0.455 / (np.log10(re_eff * re_factor) ** 2.58) / t_star
+    nose_angle_169 = np.arctan(0.5 / geo[:, _NOSE_FINENESS]) ** 1.69
+    return _tables(
+        p,
+        geo,
+        annuli,
+        n_annuli,
+        cf,
+        fineness**-1.5,
+        fineness**-3,
+        np.log(fineness),
+        nose_angle_169,
+        float(np.asarray(theta) ** 1.69),
+        subsonic,
+        mach_term,
+        onset,
+        hemi,
+        coast,
+        potential,
+        viscous,
+        cos_a,
+        sin_a,
+    )

@@ -76,35 +76,26 @@ def test_build_up_is_complex_step_safe(values):
     ``approx_totals(method='cs')`` differentiates it exactly, which needs every kernel of
     the build-up to be complex-step safe.
     """
-    # steps 1e-5 relative, except 1e-4 for the 6e-6 m roughness: there one ulp of a table
-    # entry near 2 (4e-16) over the 1e-5 step is 3.5e-6 of derivative, above atol (the
-    # truncation error at 1e-4 is ~1e-8 relative; the diameters keep 1e-5, as their
-    # smooth |dr| bends within 1 mm)
-    roughness = ["surface_roughness"]
-    others = [n for n in SCALAR_INPUTS if n not in roughness] + ["nozzle_exit_area_ratio"]
-    for wrt, step in ((others, 1e-5), (roughness, 1e-4)):
-        mach = DEFAULT_MACH[::4]
-        prob = om.Problem(reports=False)
-        group = prob.model.add_subsystem("tables", om.Group(), promotes=["*"])
-        group.add_subsystem("aero", AeroTablesComp(mach=mach), promotes=["*"])
-        group.approx_totals(method="cs")
-        prob.setup(force_alloc_complex=True)
-        for name, val in (values or {}).items():
-            prob.set_val(name, val)
-        prob.run_model()
-        data = prob.check_totals(
-            of=["CD", "CL", "reference_area"],
-            wrt=wrt,
-            method="fd",
-            form="central",
-            step=step,
-            step_calc="rel_element",
-            out_stream=None,
-        )
-        for key, d in data.items():
-            np.testing.assert_allclose(
-                d["J_fwd"], d["J_fd"], rtol=2e-5, atol=2e-6, err_msg=str(key)
-            )
+    mach = DEFAULT_MACH[::4]
+    prob = om.Problem(reports=False)
+    group = prob.model.add_subsystem("tables", om.Group(), promotes=["*"])
+    group.add_subsystem("aero", AeroTablesComp(mach=mach), promotes=["*"])
+    group.approx_totals(method="cs")
+    prob.setup(force_alloc_complex=True)
+    for name, val in (values or {}).items():
+        prob.set_val(name, val)
+    prob.run_model()
+    data = prob.check_totals(
+        of=["CD", "CL", "reference_area"],
+        wrt=SCALAR_INPUTS + ["nozzle_exit_area_ratio"],
+        method="fd",
+        form="central",
+        step=1e-5,
+        step_calc="rel_element",
+        out_stream=None,
+    )
+    for key, d in data.items():
+        np.testing.assert_allclose(d["J_fwd"], d["J_fd"], rtol=2e-5, atol=2e-6, err_msg=str(key))
 
 
 def test_no_partials_declared():

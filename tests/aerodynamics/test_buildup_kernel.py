@@ -1,4 +1,4 @@
-"""The compiled build-up reproduces the numpy build-up (the reference) to 1e-12."""
+"""The fast build-up reproduces the numpy build-up (the reference) bit for bit."""
 
 import numpy as np
 import openmdao.api as om
@@ -6,7 +6,7 @@ import pytest
 
 from slv_mdao.aerodynamics.aero_tables_comp import AeroTablesComp
 from slv_mdao.aerodynamics.body_buildup import launcher_aero_tables
-from slv_mdao.aerodynamics.buildup_kernel import PARAMETERS, aero_tables_kernel, grid_terms
+from slv_mdao.aerodynamics.buildup_kernel import PARAMETERS, aero_tables, grid_terms
 from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
 
 
@@ -45,20 +45,24 @@ def _parameters(g):
     ids=["default-grids", "custom-grids"],
 )
 def test_kernel_agrees_with_numpy_build_up(mach, alpha_deg):
-    """Random geometries (ties of diameters included): every table entry to 1e-12."""
+    """Random geometries (ties of diameters included): every table entry, bit for bit.
+
+    Equal, not close: an ulp moved in the tables moves the gradient polish of a search and
+    with it the run's result.
+    """
     rng = np.random.default_rng(20261215)
-    grid = (mach, *grid_terms(mach, np.deg2rad(alpha_deg)))
+    grid = grid_terms(mach, alpha_deg)
     for k in range(60):
         g = _random_geometry(rng, equal_lower_stages=k % 3 == 0)
         reference = launcher_aero_tables(mach, alpha_deg, **g)
-        compiled = aero_tables_kernel(_parameters(g), *grid)
-        for ref, got in zip(reference, compiled, strict=True):
+        fast = aero_tables(_parameters(g), grid)
+        for ref, got in zip(reference, fast, strict=True):
             assert got.shape == ref.shape
-            np.testing.assert_allclose(got, ref, rtol=1e-12, atol=0.0)
+            np.testing.assert_array_equal(got, ref)
 
 
 def test_component_uses_the_kernel_and_matches_the_reference():
-    """The component's tables (compiled path) equal the numpy build-up of its inputs."""
+    """The component's tables (fast path) equal the numpy build-up of its inputs."""
     rng = np.random.default_rng(7)
     g = _random_geometry(rng, equal_lower_stages=False)
     prob = om.Problem(reports=False)
@@ -75,6 +79,6 @@ def test_component_uses_the_kernel_and_matches_the_reference():
         np.pi / 180.0
     )
     cd, cl, s_ref = launcher_aero_tables(DEFAULT_MACH, DEFAULT_ALPHA_DEG, **g)
-    np.testing.assert_allclose(prob.get_val("CD"), cd, rtol=1e-12, atol=0.0)
-    np.testing.assert_allclose(prob.get_val("CL"), cl, rtol=1e-12, atol=0.0)
-    np.testing.assert_allclose(prob.get_val("reference_area"), s_ref, rtol=1e-12, atol=0.0)
+    np.testing.assert_array_equal(prob.get_val("CD"), cd)
+    np.testing.assert_array_equal(prob.get_val("CL"), cl)
+    np.testing.assert_array_equal(prob.get_val("reference_area"), s_ref)
