@@ -171,6 +171,30 @@ class GuardedDriverBase(om.pymooDriver):
         # Driver._get_name is the driver's name in recorded case names and reports.
         return self.driver_name()
 
+    def _set_design_vars(self, desvar_names=None, driver_scaling=True):
+        # Driver._set_design_vars (called by pymooDriver for every individual) unscales the
+        # driver's design-var vector, then writes each variable into the model through
+        # Driver._set_design_var: rank, discreteness and unit checks, an index lookup and a
+        # vector write per variable. Here the variables that are plain copies (continuous,
+        # not distributed, not remote, no ``units`` on the design variable, so no
+        # conversion) are written by one indexed assignment into the model's output array,
+        # at positions found once per setup (DesvarCopyPlan); the others go the stock way,
+        # in the stock order after them. The same values land in the same places: only
+        # copies. tests/test_adapter.py compares it with the stock method bit for bit.
+        names = tuple(self._designvars) if desvar_names is None else tuple(desvar_names)
+        model = self._problem().model
+        out = model._outputs.asarray()
+        plan = getattr(self, "_desvar_copy_plan", None)
+        if plan is None or not plan.valid_for(self, out, names):
+            plan = self._desvar_copy_plan = DesvarCopyPlan(self, model, out, names)
+        vec = self._vectors["design_var"]
+        if driver_scaling:
+            self._autoscaler.apply_design_var_unscaling(vec)
+        out[plan.model_index] = vec.asarray()[plan.vector_index]
+        meta = self._designvars
+        for name in plan.others:
+            self._set_design_var(name, vec[name], set_remote=True, units=meta[name].get("units"))
+
     # -- public methods to implement ------------------------------------------------------
     def run_evaluation(self, run_model: Callable[[], Any]) -> Any:
         """Run one model evaluation (``run_model()``); override to guard it."""
@@ -186,6 +210,78 @@ class GuardedDriverBase(om.pymooDriver):
     def driver_name(self) -> str:
         """Name of the driver in recorded case names."""
         return super()._get_name()
+
+
+class DesvarCopyPlan:
+    """Where :meth:`GuardedDriverBase._set_design_vars` copies each design variable.
+
+    ``vector_index`` (positions in the driver's design-var vector, by its public
+    ``metadata`` slices) and ``model_index`` (positions in the model's flat output array)
+    of the design variables that ``Driver._set_design_var`` would only copy; ``others``,
+    the names it must handle itself (discrete, distributed, remote, or with units).
+    Private OpenMDAO state read here, as ``Driver._set_design_var`` reads it:
+    ``Driver._designvars`` (metadata: ``source``, ``indices``, ``units``),
+    ``Driver._designvars_discrete``, ``Driver._remote_dvs``, ``Driver._dist_driver_vars``,
+    ``Driver._vectors['design_var']`` and ``Vector._abs_get_val`` (the flat view of an
+    output, whose offset in ``Vector.asarray()`` gives its positions).
+    """
+
+    def __init__(self, driver: om.Driver, model: om.Group, out: np.ndarray, names: tuple):
+        self.names = names
+        self.designvars = driver._designvars
+        self.out_key = (out.__array_interface__["data"][0], out.size)
+        vec = driver._vectors["design_var"]
+        self.vector = vec
+        self.vector_data = vec.asarray()
+        vec_idx, model_idx, others = [], [], []
+        base = out.__array_interface__["data"][0]
+        for name in names:
+            meta = driver._designvars[name]
+            src = meta["source"]
+            if (
+                name in driver._designvars_discrete
+                or src in driver._remote_dvs
+                or name in driver._dist_driver_vars
+                or meta.get("units") is not None
+                or not model._outputs._contains_abs(src)
+            ):
+                others.append(name)
+                continue
+            view = model._outputs._abs_get_val(src)
+            offset = view.__array_interface__["data"][0] - base
+            if (
+                not np.shares_memory(view, out)
+                or view.strides != (out.itemsize,)
+                or offset % out.itemsize
+            ):
+                others.append(name)
+                continue
+            positions = np.arange(view.size) + offset // out.itemsize
+            indices = meta["indices"]
+            if indices is not None:
+                positions = positions[indices()]
+            sl = vec.metadata[name]["slice"]
+            vec_idx.extend(range(vec.asarray().size)[sl])
+            model_idx.extend(np.atleast_1d(positions).tolist())
+        if len(vec_idx) != len(model_idx):
+            raise RuntimeError("design variable sizes differ between driver and model")
+        self.vector_index = np.array(vec_idx, dtype=np.intp)
+        self.model_index = np.array(model_idx, dtype=np.intp)
+        self.others = tuple(others)
+
+    def valid_for(self, driver: om.Driver, out: np.ndarray, names: tuple) -> bool:
+        """True while the driver, the model's output array and the names are the same.
+
+        The output array is compared by address and size: with complex step allocated,
+        ``asarray()`` is a new real view of the same memory at each call.
+        """
+        return (
+            names == self.names
+            and (out.__array_interface__["data"][0], out.size) == self.out_key
+            and driver._designvars is self.designvars
+            and driver._vectors["design_var"] is self.vector
+            and self.vector.asarray() is self.vector_data
+        )
 
 
 def recorders_of(driver: om.Driver) -> list:

@@ -31,6 +31,8 @@ def _params(func):
         (Driver, "_declare_options", ["self"]),
         (Driver, "_get_name", ["self"]),
         (System, "_clear_iprint", ["self"]),
+        (Driver, "_set_design_vars", ["self", "desvar_names", "driver_scaling"]),
+        (Driver, "_set_design_var", ["self", "name", "value", "set_remote", "units"]),
         (om.SqliteRecorder, "_initialize_database", ["self", "comm"]),
     ],
 )
@@ -322,3 +324,53 @@ def test_flat_autoscaler_matches_the_stock_one_bit_for_bit():
         p.driver._set_design_vars(driver_scaling=True)
     for name in ("x", "z"):
         assert np.array_equal(stock.get_val(name), flat.get_val(name))
+
+
+def test_desvar_copy_plan_writes_what_the_stock_method_writes():
+    """GuardedDriverBase._set_design_vars against Driver._set_design_vars, bit for bit.
+
+    Design variables of the kinds the plan meets: scaled scalars and arrays, a desvar on
+    some indices of an output, one with units (a conversion: the stock path), all names or
+    a subset (pymooDriver passes the continuous ones; the discrete ones it sets itself).
+    """
+
+    def build():
+        p = om.Problem(reports=False)
+        ivc = p.model.add_subsystem("ivc", om.IndepVarComp(), promotes=["*"])
+        ivc.add_output("x", np.array([0.5, 1.5, 2.5]))
+        ivc.add_output("z", 3.0, units="m")
+        ivc.add_output("w", 2.0)
+        p.model.add_subsystem(
+            "f",
+            om.ExecComp(["y = sum(x**2) + z + w"], x=np.ones(3), z={"units": "m"}),
+            promotes=["*"],
+        )
+        p.model.add_design_var("x", lower=0.0, upper=3.0, indices=[0, 2], ref0=0.1, ref=2.7)
+        p.model.add_design_var("z", lower=0.0, upper=500.0, units="cm", ref=100.0)
+        p.model.add_design_var("w", lower=-1.0, upper=4.0)
+        p.model.add_objective("y")
+        p.driver = RobustPymooDriver()
+        p.setup()
+        p.final_setup()
+        return p
+
+    guarded, stock = build(), build()
+    driver = guarded.driver
+    rng = np.random.default_rng(3)
+    for names in (None, ["x", "z", "w"], ["w", "x"]):
+        xs = rng.random(driver._vectors["design_var"].asarray().size)
+        for p, setter in ((guarded, driver._set_design_vars), (stock, None)):
+            vec = p.driver._vectors["design_var"]
+            vec.set_data(xs.copy(), driver_scaling=True)
+            if setter is None:
+                Driver._set_design_vars(p.driver, desvar_names=names, driver_scaling=True)
+            else:
+                setter(desvar_names=names, driver_scaling=True)
+        for name in ("x", "z", "w"):
+            a, b = guarded.get_val(name), stock.get_val(name)
+            assert np.array_equal(a, b), (names, name, a, b)
+        plan = driver._desvar_copy_plan
+        copied = [n for n in plan.names if n not in plan.others]
+        # the unit conversion (z) goes the stock way; x is copied at its 2 indices
+        assert set(plan.others) == {"z"} & set(plan.names)
+        assert len(plan.model_index) == 2 * ("x" in copied) + ("w" in copied)
