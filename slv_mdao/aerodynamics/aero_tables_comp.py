@@ -182,7 +182,7 @@ class AeroTablesComp(om.ExplicitComponent):
         The semi-total finite differences of ``TrajectoryGroup`` rerun this component for
         every perturbed input of the group; most of them are the trajectory's, which leave
         the geometry unchanged, so the tables of the previous call are reused (the build-up
-        takes about 0.3 ms, a flight about 0.3 ms).
+        takes about 0.03 ms, a flight about 0.3 ms).
         """
         values = inputs.asarray()
         if self._last is not None and np.array_equal(values, self._last[0]):
