@@ -1,11 +1,12 @@
 """Semi-empirical component build-up of a slender axisymmetric launcher's aerodynamics.
 
-Plain, vectorised numpy kernels; :class:`~slv_mdao.aerodynamics.aero_tables_comp.AeroTablesComp`
-assembles them for each vehicle configuration. All kernels are complex-step safe in their
-*geometric* arguments (the design inputs): no ``abs``, ``max`` or comparisons on those, only
-``np.sqrt``, ``np.arctan``, ``np.arcsin``, ``np.exp``, ``np.log``. Mach number and angle of
-attack come from fixed (real) grids, so Mach-dependent regime changes are written as smooth
-``tanh`` blends to keep every table smooth in Mach (the trajectory interpolates it).
+Plain, vectorised numpy kernels, the reference form of the build-up (for real inputs
+:class:`~slv_mdao.aerodynamics.aero_tables_comp.AeroTablesComp` computes the same tables, bit
+for bit, with :mod:`slv_mdao.aerodynamics.buildup_kernel`). All kernels are complex-step safe
+in their *geometric* arguments (the design inputs): no ``abs``, ``max`` or comparisons on
+those, only ``np.sqrt``, ``np.arctan``, ``np.arcsin``, ``np.exp``, ``np.log``. Mach number and
+angle of attack come from fixed (real) grids, so Mach-dependent regime changes are written as
+smooth ``tanh`` blends to keep every table smooth in Mach (the trajectory interpolates it).
 
 Build-up (all coefficients referenced to a reference area ``S_ref``, zero-lift axial force):
 
