@@ -22,6 +22,9 @@ upstream hook (private)                public method of ours
 ``Component._no_check_partials``       :func:`exclude_from_check_partials`
 ``SqliteRecorder._initialize_database``  ``ConfiguredSqliteRecorder.configure_connection``
 ``Survival._do`` (pymoo)               ``SurvivalBase.survive``
+``Evaluator._eval`` (pymoo)            ``BatchEvaluatorBase.evaluate_batch``
+``pymooDriver._problem_comm``          :func:`population_comm`
+SqliteRecorder's per-rank files        :func:`merge_rank_recordings`
 pymooDriver's ``name__i`` variables    :func:`pymoo_variable_name`
 SqliteRecorder's table layout          :func:`read_driver_cases`
 the ``_auto_ivc.`` source prefix       :func:`is_automatic_ivc_output`
@@ -31,6 +34,9 @@ the ``_auto_ivc.`` source prefix       :func:`is_automatic_ivc_output`
 from __future__ import annotations
 
 import json
+import os
+import re
+import shutil
 import sqlite3
 import zlib
 from collections.abc import Callable
@@ -39,6 +45,7 @@ from typing import Any
 
 import openmdao.api as om
 from openmdao.utils.record_util import create_local_meta
+from pymoo.core.evaluator import Evaluator
 from pymoo.core.survival import Survival
 
 
@@ -212,3 +219,132 @@ class SurvivalBase(Survival):
     def survive(self, problem, pop, n_survive):
         """The surviving individuals of ``pop`` (``n_survive`` of them)."""
         raise NotImplementedError
+
+
+class BatchEvaluatorBase(Evaluator):
+    """pymoo ``Evaluator`` that announces each batch of evaluations: :meth:`evaluate_batch`.
+
+    ``Evaluator.eval`` drops the individuals already evaluated and passes the rest to
+    ``Evaluator._eval`` in one call, which hands them to the problem's elementwise runner
+    (under MPI, pymooDriver's runner splits that batch over the ranks). ``_eval`` is the
+    one place that sees each batch exactly as the runner does; there is no public hook.
+    """
+
+    def _eval(self, problem, pop, evaluate_values_of, **kwargs):
+        # Evaluator._eval: called once per batch with the individuals to evaluate.
+        def run() -> None:
+            super(BatchEvaluatorBase, self)._eval(problem, pop, evaluate_values_of, **kwargs)
+
+        self.evaluate_batch(len(pop), run)
+
+    def evaluate_batch(self, n: int, run: Callable[[], None]) -> None:
+        """Evaluate a batch of ``n`` individuals (``run()``); override to wrap it."""
+        run()
+
+
+def population_comm(driver: om.pymooDriver) -> Any:
+    """The communicator over which pymooDriver spreads each population, or ``None``.
+
+    pymooDriver keeps the problem's full communicator as ``_problem_comm`` (set in
+    ``_setup_comm`` before the model's setup; the model gets a split of it) and builds its
+    MPI runner on it when it has more than one evaluation group; no public accessor.
+    """
+    comm = getattr(driver, "_problem_comm", None)
+    if comm is None or getattr(comm, "size", 1) < 2:
+        return None
+    return comm
+
+
+#: ``iteration_coordinate`` of a driver case: ``rank<r>:<driver name>|<iteration>``.
+_DRIVER_COORD = re.compile(r"^rank(\d+):(.*)\|(\d+)$")
+
+
+def rank_recording_files(path: str | Path) -> tuple[list[Path], Path]:
+    """The per-rank case files and the metadata file of a ``SqliteRecorder`` under MPI.
+
+    Recording on several ranks, ``SqliteRecorder(path)`` writes ``<path>_<rank>`` on each
+    recording rank and the metadata to ``<path>_meta`` (lowest recording rank).
+    """
+    path = Path(path)
+    parts = sorted(
+        (p for p in path.parent.glob(path.name + "_*") if p.name[len(path.name) + 1 :].isdigit()),
+        key=lambda p: int(p.name[len(path.name) + 1 :]),
+    )
+    return parts, Path(f"{path}_meta")
+
+
+def merge_rank_recordings(path: str | Path) -> int:
+    """Merge the per-rank files of a recorder into one file at ``path``, as a serial run's.
+
+    The driver's cases are ordered by the iteration number of their
+    ``iteration_coordinate`` (the driver numbers its evaluations globally across the
+    ranks, see ``RobustPymooDriver``); a case recorded on several ranks (the initial point
+    and the final re-evaluation, which every rank runs) is kept once, from the lowest
+    rank. Coordinates become ``rank0:<driver>|<n>``, ids and counters ``1..N``: the
+    layout of a serial run's file, which ``om.CaseReader`` and :func:`read_driver_cases`
+    read. The per-rank files, the metadata file and their SQLite side files are removed.
+    Returns the number of cases.
+
+    The table layout (``global_iterations``, ``driver_iterations``, the metadata tables)
+    is SqliteRecorder's, not a public format: only :data:`KNOWN_RECORDER_FORMATS` are
+    merged; another raises ``ValueError``. Only driver cases are merged: a part holding
+    system, solver or problem cases raises ``ValueError``.
+    """
+    path = Path(path)
+    parts, meta = rank_recording_files(path)
+    if not parts or not meta.is_file():
+        raise ValueError(f"no per-rank recorder files {path}_<rank> and {meta}")
+    rows: dict[int, tuple] = {}
+    schema: list[str] = []
+    for part in parts:
+        conn = sqlite3.connect(str(part))
+        try:
+            if not schema:
+                schema = [
+                    sql
+                    for (sql,) in conn.execute(
+                        "SELECT sql FROM sqlite_master WHERE sql IS NOT NULL ORDER BY rowid"
+                    )
+                ]
+            for table in ("system_iterations", "solver_iterations", "problem_cases"):
+                if conn.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]:  # noqa: S608
+                    raise ValueError(f"{part} holds {table}: only driver cases are merged")
+            for coord, *rest in conn.execute(
+                "SELECT iteration_coordinate, timestamp, success, msg, inputs, outputs, "
+                "residuals FROM driver_iterations ORDER BY id"
+            ):
+                m = _DRIVER_COORD.match(coord)
+                if m is None:
+                    raise ValueError(f"{part}: unexpected case name {coord!r}")
+                rows.setdefault(int(m.group(3)), (m.group(2), *rest))
+        finally:
+            conn.close()
+    tmp = path.with_name(path.name + ".merging")
+    tmp.unlink(missing_ok=True)
+    shutil.copyfile(meta, tmp)
+    conn = sqlite3.connect(str(tmp))
+    try:
+        fmt = conn.execute("SELECT format_version FROM metadata").fetchone()[0]
+        if fmt not in KNOWN_RECORDER_FORMATS:
+            raise ValueError(f"recorder format {fmt} is not one of {KNOWN_RECORDER_FORMATS}")
+        with conn:
+            for sql in schema:
+                conn.execute(sql)
+            for n, (k, (name, *rest)) in enumerate(sorted(rows.items()), start=1):
+                conn.execute(
+                    "INSERT INTO driver_iterations(id, counter, iteration_coordinate, "
+                    "timestamp, success, msg, inputs, outputs, residuals) "
+                    "VALUES(?,?,?,?,?,?,?,?,?)",
+                    (n, n, f"rank0:{name}|{k}", *rest),
+                )
+                conn.execute(
+                    "INSERT INTO global_iterations(id, record_type, rowid, source) VALUES(?,?,?,?)",
+                    (n, "driver", n, name),
+                )
+    finally:
+        conn.close()
+    os.replace(tmp, path)
+    for p in [*parts, meta]:
+        for q in (p, Path(f"{p}-wal"), Path(f"{p}-shm"), Path(f"{p}-journal")):
+            q.unlink(missing_ok=True)
+    return len(rows)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from slv_mdao.errors import InputError
+from slv_mdao.optimization.parallel import is_root
 
 EXIT_INPUT_ERROR = 2  # also slv_mdao.optimization.runfolder.EXIT_INPUT_ERROR
 
@@ -216,9 +217,10 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             command=_command_line(args),
             overwrite=args.overwrite,
         )
-    if not args.no_report:
-        write_report(Path(result["out_dir"]))
-    print(format_summary(result, case))
+    if is_root():  # under mpiexec, rank 0 writes the report and prints
+        if not args.no_report:
+            write_report(Path(result["out_dir"]))
+        print(format_summary(result, case))
     return 0 if result.get("best") is not None else 1
 
 
@@ -276,8 +278,9 @@ def cmd_enumerate(args: argparse.Namespace) -> int:
             "overwrite": args.overwrite,
         }
     cert = enumerate_pairs(case, workers=args.workers, progress=not args.quiet, **kwargs)
-    write_certificate_report(cert, Path(cert["out_dir"]))
-    print(format_certificate(cert))
+    if is_root():  # under mpiexec, rank 0 writes the report and prints
+        write_certificate_report(cert, Path(cert["out_dir"]))
+        print(format_certificate(cert))
     return 0
 
 
@@ -417,11 +420,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         return int(args.func(args) or 0)
-    except InputError as exc:
-        print(f"slv-mdao: error: {exc}", file=sys.stderr)
+    except InputError as exc:  # under mpiexec every rank stops, rank 0 says why
+        if is_root():
+            print(f"slv-mdao: error: {exc}", file=sys.stderr)
         return EXIT_INPUT_ERROR
     except RunStopped as exc:
-        print(f"slv-mdao: {_stop_message(exc, isinstance(exc, RunInterrupted))}", file=sys.stderr)
+        if is_root():
+            msg = _stop_message(exc, isinstance(exc, RunInterrupted))
+            print(f"slv-mdao: {msg}", file=sys.stderr)
         return exc.exit_code
 
 

@@ -17,8 +17,11 @@ variables are optimized by a multi-start local method:
 
 The trajectory integrates a fixed number of steps per phase, so the model is smooth in
 the continuous variables and SLSQP converges tightly; the restarts guard against local
-optima (e.g. a coast that ends on the far side of apogee). Pairs run in parallel, one
-process per core.
+optima (e.g. a coast that ends on the far side of apogee). Pairs are independent and
+seeded, so they run in parallel (:func:`slv_mdao.optimization.parallel.map_items`):
+across the MPI ranks under ``mpiexec -n N slv-mdao enumerate`` (rank 0 writes the
+certificate), else across a local pool of ``--workers`` processes; the certificate is the
+same either way.
 
 The certificate folder has the run folder's lifecycle (:mod:`slv_mdao.optimization.runfolder`):
 a lock, ``run.json`` with the settings, each pair's result in ``pairs/<m1>-<m2>/pair.json``
@@ -32,8 +35,6 @@ import contextlib
 import io
 import json
 import math
-import multiprocessing
-import os
 import signal
 import sys
 import time
@@ -47,6 +48,7 @@ from slv_mdao.data.constraints import BY_OUTPUT, catalog_margins
 from slv_mdao.errors import InputError
 from slv_mdao.feasibility import FEASIBILITY_TOL, is_feasible, max_violation
 from slv_mdao.names import CASE_FILE, CERTIFICATE_FILE, MOTOR_SLOTS, PAIR_RESULT_FILE, PAIRS_DIR
+from slv_mdao.optimization import parallel
 from slv_mdao.optimization.run import format_duration
 from slv_mdao.optimization.runfolder import (
     RunInterrupted,
@@ -134,6 +136,20 @@ def optimize_pair(
     ``case`` is the resolved case (overrides applied), not a path: a worker process sees
     exactly what the command line asked for.
     """
+    with parallel.one_blas_thread():  # the same numbers serial, in a pool, under MPI
+        return _optimize_pair(case, motors, out_dir, seed, n_starts, maxiter, ga_budget)
+
+
+def _optimize_pair(
+    case: Case,
+    motors: tuple[int, int],
+    out_dir: str,
+    seed: int,
+    n_starts: int,
+    maxiter: int,
+    ga_budget: int,
+) -> dict[str, Any]:
+    """:func:`optimize_pair` on one BLAS thread."""
     import openmdao.api as om
 
     from slv_mdao.model.problem import build_problem
@@ -164,7 +180,13 @@ def optimize_pair(
             drv = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=maxiter, tol=1e-8, disp=False)
             drv.recording_options["record_inputs"] = False
             drv.add_recorder(RunRecorder(str(pair_dir / f"start{k}-{attempt}.sqlite")))
-            prob = build_problem(case, fixed_motors=True, driver=drv, constraint_upper=0.0)
+            prob = build_problem(
+                case,
+                fixed_motors=True,
+                driver=drv,
+                constraint_upper=0.0,
+                **parallel.problem_kwargs(),
+            )
             prob.model.approx_totals(method="fd", step=1e-6, form="central")
             try:
                 with contextlib.redirect_stdout(io.StringIO()):
@@ -245,7 +267,9 @@ def enumerate_pairs(
     seed : int
         Seed of the Latin-hypercube starts.
     workers : int
-        Processes (pairs run in parallel). A worker exits when its parent process dies.
+        Processes (pairs run in parallel) when not under MPI. A worker exits when its
+        parent process dies. Under ``mpiexec`` the pairs are spread over the ranks
+        instead, one pair at a time per rank.
     n_starts : int
         SLSQP starts per pair (with the case's initial design as the first); the GA
         screening adds one more. Evaluations are not capped: each start runs SLSQP to
@@ -286,16 +310,21 @@ def enumerate_pairs(
         "maxiter": maxiter,
         "ga_budget": ga_budget,
         "workers": workers,
+        "mpi_ranks": parallel.size(),
         "command": command,
     }
-    lock = claim_folder(out, overwrite=overwrite, resume=resume)
+    held = []  # the lock, on the root (rank 0) only; every rank raises its refusal
+    parallel.root_decides(
+        lambda: held.append(claim_folder(out, overwrite=overwrite, resume=resume))
+    )
     try:
         if resume:  # the case and overrides the certificate started with
-            settings.update(_check_resumable(out, settings))
+            settings.update(parallel.root_decides(_check_resumable, out, settings))
         with _StopOnSignalNow():
-            return _enumerate(case, out, settings, resume, progress)
+            return _enumerate(case, out, settings, resume, progress and parallel.is_root())
     finally:
-        lock.release()
+        for lock in held:
+            lock.release()
 
 
 #: Settings that must not change when a certificate is resumed.
@@ -344,20 +373,9 @@ def _enumerate(
 ) -> dict[str, Any]:
     from slv_mdao.model.results import json_safe
 
-    command = settings["command"]
     pairs, skipped = admissible_pairs(case)
-    done: dict[tuple[int, int], dict[str, Any]] = {}
-    if resume:
-        for p in pairs:
-            f = pair_folder(out, p) / PAIR_RESULT_FILE
-            if f.is_file():
-                try:
-                    done[p] = json.loads(f.read_text())
-                except ValueError:
-                    pass  # a half-written entry: the pair runs again
-    else:
-        (out / CASE_FILE).write_text(case.to_toml(command=command))
-    write_settings(out, {**settings, "pairs": len(pairs)})
+    root = parallel.is_root()
+    done = parallel.root_decides(_start_certificate, case, out, settings, pairs, resume)
     todo = [p for p in pairs if p not in done]
     t0 = time.perf_counter()
     entries = [done[p] for p in pairs if p in done]
@@ -365,10 +383,11 @@ def _enumerate(
     def write(status: str) -> dict[str, Any]:
         cert = _certificate(case, settings, entries, skipped, time.perf_counter() - t0)
         cert.update(status=status, complete=status == "complete", pairs_total=len(pairs))
-        write_json_atomic(out / CERTIFICATE_FILE, json_safe(cert))
+        if root:
+            write_json_atomic(out / CERTIFICATE_FILE, json_safe(cert))
         return cert
 
-    def report(entry: dict[str, Any]) -> None:
+    def report(index: int, entry: dict[str, Any]) -> None:
         entries.append(entry)
         write("running")
         if progress:
@@ -390,7 +409,12 @@ def _enumerate(
     if progress:
         print(
             f"enumerate: {len(todo)} pairs to optimize ({len(done)} already done, "
-            f"{len(skipped)} skipped), {settings['workers']} workers",
+            f"{len(skipped)} skipped), "
+            + (
+                f"{parallel.size()} MPI ranks"
+                if parallel.world() is not None
+                else f"{settings['workers']} workers"
+            ),
             file=sys.stderr,
             flush=True,
         )
@@ -400,33 +424,46 @@ def _enumerate(
         for p in todo
     ]
     try:
-        if settings["workers"] > 1 and len(args) > 1:
-            ctx = multiprocessing.get_context()
-            pool = ctx.Pool(
-                min(settings["workers"], len(args)),
-                initializer=_worker_init,
-                initargs=(os.getpid(),),
-            )
-            try:
-                for entry in pool.imap_unordered(_optimize_pair_star, args):
-                    report(entry)
-                pool.close()
-            finally:
-                pool.terminate()  # on an interrupt: the workers stop now
-                pool.join()
-        else:
-            for a in args:
-                report(optimize_pair(*a))
+        results = parallel.map_items(
+            optimize_pair, args, workers=settings["workers"], on_result=report
+        )
     except RunInterrupted as exc:
         exc.result = write("interrupted")
         exc.result["out_dir"] = str(out)
         exc.resume_hint = f"slv-mdao enumerate --resume {out}"
-        update_status(out, "interrupted", pairs_done=len(entries))
+        if root:
+            update_status(out, "interrupted", pairs_done=len(entries))
         raise
+    if not root:  # the same certificate as the root's (report() runs on the root only)
+        entries[:] = [done[p] for p in pairs if p in done] + list(results)
     cert = write("complete")
-    update_status(out, "finished", pairs_done=len(entries))
+    if root:
+        update_status(out, "finished", pairs_done=len(entries))
     cert["out_dir"] = str(out)
     return cert
+
+
+def _start_certificate(
+    case: Case,
+    out: Path,
+    settings: dict[str, Any],
+    pairs: list[tuple[int, int]],
+    resume: bool,
+) -> dict[tuple[int, int], dict[str, Any]]:
+    """The pairs already done (``resume``), ``case.toml`` and ``run.json`` (on the root)."""
+    done: dict[tuple[int, int], dict[str, Any]] = {}
+    if resume:
+        for p in pairs:
+            f = pair_folder(out, p) / PAIR_RESULT_FILE
+            if f.is_file():
+                try:
+                    done[p] = json.loads(f.read_text())
+                except ValueError:
+                    pass  # a half-written entry: the pair runs again
+    else:
+        (out / CASE_FILE).write_text(case.to_toml(command=settings["command"]))
+    write_settings(out, {**settings, "pairs": len(pairs)})
+    return done
 
 
 def _certificate(
@@ -463,23 +500,3 @@ def _certificate(
         "wall_time_s": wall,
         "evaluations": sum(e["evaluations"] for e in entries),
     }
-
-
-def _worker_init(parent: int) -> None:
-    """A worker ignores Ctrl-C (its parent stops it) and exits when its parent dies."""
-    import threading
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent's handler came with the fork
-
-    def watch() -> None:
-        while True:
-            time.sleep(1.0)
-            if os.getppid() != parent:
-                os._exit(1)
-
-    threading.Thread(target=watch, daemon=True).start()
-
-
-def _optimize_pair_star(args):
-    return optimize_pair(*args)

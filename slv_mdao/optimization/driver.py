@@ -19,6 +19,19 @@ feasibility rule (:func:`slv_mdao.feasibility.better`: feasible first, then the
 objective; else the smallest violation). The driver's initial evaluation (the case's
 initial design, before pymoo starts) is never counted, so ``result.json``, the summary and
 the report (which applies the same rule to the recorded cases) name the same design.
+
+Under MPI (``mpiexec -n N slv-mdao optimize``) pymooDriver spreads each population over
+the ranks and all-gathers the results, so every rank runs the same GA; each rank records
+the cases it evaluated (``cases.sqlite_<rank>``). The driver numbers every evaluation
+*globally*, as a serial run would (the initial point 0, then each batch of the
+population in order; the number is the case's iteration in its recorded name), through
+:class:`PopulationEvaluator`, which sees each batch as pymooDriver's runner splits it.
+So the per-rank files merge into the serial run's ``cases.sqlite``
+(:func:`slv_mdao.adapter.merge_rank_recordings`), a resumed run serves recorded case ``k``
+to the rank that evaluates it, and at the end the ranks pool their incumbents and failure
+counts: the result equals the serial one. A stop (a signal, a recorder fault, a resume
+mismatch) is agreed on by all ranks after each batch and raised on all of them at once,
+so that no rank waits in the runner's all-gather for one that stopped.
 """
 
 from __future__ import annotations
@@ -29,9 +42,21 @@ import traceback
 import numpy as np
 import openmdao.api as om
 
-from slv_mdao.adapter import GuardedDriverBase, clear_solver_print_stack, problem_of
+from slv_mdao.adapter import (
+    BatchEvaluatorBase,
+    GuardedDriverBase,
+    clear_solver_print_stack,
+    population_comm,
+    problem_of,
+)
 from slv_mdao.feasibility import better
-from slv_mdao.optimization.runfolder import RecorderFault, ResumeMismatch, StopOnSignal
+from slv_mdao.optimization.runfolder import (
+    RecorderFault,
+    ResumeMismatch,
+    RunInterrupted,
+    RunStopped,
+    StopOnSignal,
+)
 
 #: ``msg`` of an evaluation whose objective or a constraint is not finite.
 NON_FINITE_MSG = "non-finite objective or constraint"
@@ -75,6 +100,13 @@ class RobustPymooDriver(GuardedDriverBase):
         self.replayed = 0
         self._serving = False
         self.on_replay_done = None
+        # global numbering of the evaluations (see the module docstring)
+        self._comm = None  # pymooDriver's population communicator under MPI, else None
+        self._groups, self._color = 1, 0
+        self._next = 0  # global number of the next evaluation outside a batch
+        self._batch: list[int] | None = None  # [first number, size, evaluated here]
+        self._failed: dict[int, str] = {}  # global number -> failure kind
+        self._pending: RunStopped | None = None  # a stop to agree on after the batch
 
     def declare_extra_options(self, options) -> None:
         """The failure penalties and which exceptions are caught."""
@@ -108,16 +140,123 @@ class RobustPymooDriver(GuardedDriverBase):
         self._desvar_names = list(self.get_design_var_values())
         self._con_meta = problem_of(self).model.get_constraints()
         self._tracking = True
+        self._comm = population_comm(self)
+        ppm = self.options["procs_per_model"]
+        if self._comm is not None:
+            self._groups = self._comm.size // ppm
+            self._color = self._comm.rank % self._groups
+        self._next, self._batch, self._failed, self._pending = 0, None, {}, None
+        added = "evaluator" not in self.run_settings
+        if added:
+            self.run_settings["evaluator"] = PopulationEvaluator(self)
+        agreed = False
         try:
-            return super().run()
+            out = super().run()
+            agreed = True
+            return out
+        except RunStopped:
+            agreed = self._comm is None or self._batch is None  # raised on every rank
+            raise
         finally:  # values read after the run come from the model, never from a stale cache
             self._response_cache = {}
             self._tracking = False
+            if added:
+                del self.run_settings["evaluator"]
+            if agreed and self._comm is not None:
+                self._pool_ranks()
+
+    # -- global numbering of the evaluations ------------------------------------------------
+    def begin_batch(self, n: int) -> None:
+        """A batch of ``n`` evaluations starts (called by :class:`PopulationEvaluator`)."""
+        self._batch = [self._next, n, 0]
+        if self._comm is not None:  # the recorded name of this rank's first one
+            self.iter_count = self._next + self._color
+
+    def end_batch(self) -> None:
+        """The batch is evaluated (on every rank): agree on a stop, number on."""
+        first, n, done = self._batch
+        self._batch = None
+        self._next = first + n
+        if self._comm is None:
+            return
+        expected = len(range(self._color, n, self._groups))
+        if done != expected:
+            raise RuntimeError(
+                f"rank {self._comm.rank} evaluated {done} of a batch of {n}, expected "
+                f"{expected}: pymooDriver's MPI runner no longer splits batches round-robin"
+            )
+        self.iter_count = self._next
+        self._agree_on_stop()
+
+    def _agree_on_stop(self) -> None:
+        """Raise the first rank's pending stop, or a requested signal, on every rank."""
+        requested = self.stop.requested if self.stop is not None else None
+        stops = self._comm.allgather((self._pending, requested))
+        self._pending = None
+        for pending, _ in stops:
+            if pending is not None:
+                raise pending
+        for _, name in stops:
+            if name is not None:
+                raise RunInterrupted(name)
+
+    def _evaluation_number(self) -> int:
+        """The global number of the evaluation that starts now."""
+        if self._batch is None:  # the initial point or the final one: every rank runs it
+            k = self._next
+            self._next += 1
+            return k
+        first, _, done = self._batch
+        self._batch[2] += 1
+        return first + self._color + done * self._groups
+
+    def _failure(self, k: int, kind: str) -> None:
+        self.failure_counts[kind] += 1
+        self._failed[k] = kind
+
+    def _pool_ranks(self) -> None:
+        """After the run, every rank: the incumbent and failure counts of all ranks."""
+        gathered = self._comm.allgather((self.incumbent, self._failed, self._pending))
+        for _, _, pending in gathered:
+            if pending is not None:
+                self._pending = None
+                raise pending
+        incs = sorted(
+            (inc for inc, _, _ in gathered if inc is not None), key=lambda i: i["iteration"]
+        )
+        best = None
+        for inc in incs:  # in evaluation order, as a serial run meets them
+            if best is None or better(
+                inc["objective"], inc["constraints"], best["objective"], best["constraints"]
+            ):
+                best = inc
+        self.incumbent = best
+        failed = {k: v for _, f, _ in gathered for k, v in f.items()}
+        self._failed = failed
+        self.failure_counts = {
+            kind: sum(1 for v in failed.values() if v == kind) for kind in self.failure_counts
+        }
 
     def run_evaluation(self, run_model) -> None:
         """Run one model evaluation; a failure makes it infeasible, never stops the run."""
-        if self.replay is not None and self.replayed < len(self.replay):
-            return self._replay_evaluation()
+        k = self._evaluation_number()
+        try:
+            self._evaluate(k, run_model)
+        finally:
+            if self._comm is not None and self._batch is not None:
+                self.iter_count = k + self._groups  # the recorded name of the next one here
+
+    def _evaluate(self, k: int, run_model) -> None:
+        """Evaluation number ``k``: served from the replay, or the model run."""
+        if self.replay is not None and k < len(self.replay):
+            if self._comm is None:
+                return self._replay_evaluation(k)
+            try:
+                return self._replay_evaluation(k)
+            except ResumeMismatch as exc:  # stop on every rank after the batch
+                self._pending = self._pending or exc
+                self._eval_meta = {"success": 0, "msg": str(exc)}
+                return
         if self._serving and self.on_replay_done is not None:
             self.on_replay_done(self.replayed)
         self._serving = False
@@ -126,14 +265,14 @@ class RobustPymooDriver(GuardedDriverBase):
         try:
             run_model()
         except om.AnalysisError:
-            self.failure_counts["analysis_error"] += 1
+            self._failure(k, "analysis_error")
             self._eval_meta = {"success": 0, "msg": traceback.format_exc(limit=4)}
             clear_solver_print_stack(problem_of(self).model)
             return
         except Exception:
             if self.options["catch"] != "all":
                 raise
-            self.failure_counts["other_exception"] += 1
+            self._failure(k, "other_exception")
             self._eval_meta = {"success": 0, "msg": traceback.format_exc(limit=6)}
             clear_solver_print_stack(problem_of(self).model)
             return
@@ -143,15 +282,15 @@ class RobustPymooDriver(GuardedDriverBase):
         self._response_cache = {"obj": objs, "con": cons}
         vals = list(objs.values()) + list(cons.values())
         if not all(np.all(np.isfinite(v)) for v in vals):
-            self.failure_counts["non_finite"] += 1
+            self._failure(k, "non_finite")
             self._eval_meta = {"success": 0, "msg": NON_FINITE_MSG}
             return
         # iter_count is 0 during the initial evaluation only (pymooDriver.run)
         if self._tracking and self.iter_count > 0:
             self._track(objs, cons)
 
-    def _replay_evaluation(self) -> None:
-        """Serve the next recorded case: its responses, success flag and message.
+    def _replay_evaluation(self, k: int) -> None:
+        """Serve recorded case ``k``: its responses, success flag and message.
 
         The design pymoo asks for must be the recorded one, bit for bit (same seed, same
         responses so far); otherwise the run cannot be resumed and
@@ -159,9 +298,8 @@ class RobustPymooDriver(GuardedDriverBase):
         values are set on the model's outputs, so the responses pymoo reads and the case
         the recorder writes again are the recorded ones.
         """
-        k = self.replayed
         rec = self.replay[k]
-        self.replayed += 1
+        self.replayed = max(self.replayed, k + 1)
         self._serving = True
         prob = problem_of(self)
         outputs = rec["outputs"]
@@ -181,11 +319,11 @@ class RobustPymooDriver(GuardedDriverBase):
         self._eval_meta = {"success": int(rec["success"]), "msg": rec["msg"]}
         if not rec["success"]:
             if rec["msg"] == NON_FINITE_MSG:
-                self.failure_counts["non_finite"] += 1
+                self._failure(k, "non_finite")
             elif "AnalysisError" in rec["msg"]:
-                self.failure_counts["analysis_error"] += 1
+                self._failure(k, "analysis_error")
             else:
-                self.failure_counts["other_exception"] += 1
+                self._failure(k, "other_exception")
             return
         objs = super().get_objective_values()
         cons = super().get_constraint_values()
@@ -217,16 +355,23 @@ class RobustPymooDriver(GuardedDriverBase):
         :class:`~slv_mdao.optimization.runfolder.RecorderFault`, which pymooDriver does not
         swallow: the run stops with every case recorded so far kept. After a recorded case,
         a pending SIGINT/SIGTERM raises
-        :class:`~slv_mdao.optimization.runfolder.RunInterrupted`.
+        :class:`~slv_mdao.optimization.runfolder.RunInterrupted`. Under MPI both stops wait
+        for the end of the batch, where every rank raises them together.
         """
+        if self._comm is not None and self._pending is not None:
+            return  # this rank stops after the batch: nothing more to record
         try:
             super().record_iteration()
         except Exception as exc:
-            raise RecorderFault(
+            fault = RecorderFault(
                 f"the recorder failed at evaluation {self.iter_count}: {type(exc).__name__}: {exc}"
-            ) from exc
-        if self.stop is not None and not self._serving:  # a replay is never cut short
-            self.stop.check()
+            )
+            if self._comm is None:
+                raise fault from exc
+            self._pending = fault
+            return
+        if self.stop is not None and not self._serving and self._comm is None:
+            self.stop.check()  # a replay is never cut short; under MPI: after the batch
 
     @property
     def last_evaluation_failed(self) -> bool:
@@ -279,3 +424,23 @@ class RobustPymooDriver(GuardedDriverBase):
     def evaluation_metadata(self) -> dict:
         """``success`` (0 for a failed evaluation) and ``msg`` (its traceback)."""
         return dict(self._eval_meta)
+
+
+class PopulationEvaluator(BatchEvaluatorBase):
+    """pymoo's evaluator, telling the driver where each batch of evaluations starts and ends.
+
+    Parameters
+    ----------
+    driver : RobustPymooDriver
+        The driver whose evaluations are numbered.
+    """
+
+    def __init__(self, driver: RobustPymooDriver) -> None:
+        super().__init__()
+        self.driver = driver
+
+    def evaluate_batch(self, n: int, run) -> None:
+        """Number the batch's evaluations globally; agree on a stop after it (MPI)."""
+        self.driver.begin_batch(n)
+        run()
+        self.driver.end_batch()

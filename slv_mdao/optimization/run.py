@@ -3,6 +3,11 @@
 Flow: ``build_problem(case, driver=RobustPymooDriver(...))`` -> a ``SqliteRecorder`` on the
 driver (every evaluated case: design variables, objective, constraints, success flag) ->
 ``run_driver`` once -> ``result.json`` in the run folder with the best feasible design.
+
+Under ``mpiexec -n N`` every rank runs the same GA and evaluates its share of each
+population (:mod:`slv_mdao.optimization.driver`); rank 0 alone takes the folder's lock,
+writes ``run.json``, ``case.toml`` and ``result.json``, prints the progress and merges the
+ranks' recorder files into ``cases.sqlite`` at the end (:mod:`slv_mdao.optimization.parallel`).
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from typing import Any
 import numpy as np
 from pymoo.core.callback import Callback
 
-from slv_mdao.adapter import read_driver_cases
+from slv_mdao.adapter import merge_rank_recordings, rank_recording_files, read_driver_cases
 from slv_mdao.case import Case
 from slv_mdao.errors import InputError
 from slv_mdao.model.problem import OBJECTIVE_REF, build_problem, objective_output
@@ -33,6 +38,7 @@ from slv_mdao.names import (
     REPLAY_SOURCE_FILE,
     RESULT_FILE,
 )
+from slv_mdao.optimization import parallel
 from slv_mdao.optimization.driver import RobustPymooDriver
 from slv_mdao.optimization.recorder import RunRecorder
 from slv_mdao.optimization.runfolder import (
@@ -238,13 +244,25 @@ def optimize(
         seed=seed,
     )
     out = Path(out_dir) if out_dir is not None else default_run_dir(case)
-    lock = claim_folder(out, overwrite=overwrite)
+    parallel.require_petsc()
+    lock = _claim(out, overwrite=overwrite)
     try:
         with contextlib.ExitStack() as stack:
             stop = stack.enter_context(StopOnSignal()) if handle_signals else None
             return _run(case, out, stop, progress, command)
     finally:
-        lock.release()
+        if lock is not None:
+            lock.release()
+
+
+def _claim(out: Path, **kwargs: Any):
+    """:func:`claim_folder` on the root (rank 0); ``None`` on the other ranks.
+
+    Every rank raises the root's refusal (:func:`~slv_mdao.optimization.parallel.root_decides`).
+    """
+    held = []
+    parallel.root_decides(lambda: held.append(claim_folder(out, **kwargs)))
+    return held[0] if held else None
 
 
 def resume(
@@ -287,28 +305,18 @@ def resume(
     ResumeMismatch
         The replayed GA asked for another design than the recorded one.
     """
-    from slv_mdao.case import load_case
-
     out = Path(run_dir)
-    old = read_settings(out)
+    old = parallel.root_decides(read_settings, out)
     if old is None or old.get("command_kind") != "optimize":
         raise InputError(
             "command line", "--resume", str(out), "holds no run of slv-mdao optimize (run.json)"
         )
-    lock = claim_folder(out, resume=True, flag="--resume")
+    parallel.require_petsc()
+    lock = _claim(out, resume=True, flag="--resume")
     try:
-        done = _read_json(out / RESULT_FILE)
-        if done is not None and done.get("status", "finished") == "finished":
-            raise InputError(
-                "command line", "--resume", str(out), "the run has finished: nothing to resume"
-            )
-        # the effective case, under the name and overrides the run started with
-        case = dataclasses.replace(
-            load_case(out / CASE_FILE),
-            source=old.get("case", str(out / CASE_FILE)),
-            overrides=tuple(old.get("overrides", ())),
-        )
-        replay = _cases_to_replay(out)
+        # the folder is read on the root; every rank gets the same case and replay
+        case, replay = parallel.root_decides(_resume_state, out, old)
+        progress = progress and parallel.is_root()
         now = package_versions()
         changed = {k: v for k, v in (old.get("versions") or {}).items() if now.get(k) != v}
         if changed and progress:  # the replay checks every design; a change may stop it
@@ -330,7 +338,26 @@ def resume(
                 keep=dict(keep, resume_command=command, resumed_from_cases=len(replay)),
             )
     finally:
-        lock.release()
+        if lock is not None:
+            lock.release()
+
+
+def _resume_state(out: Path, old: dict[str, Any]) -> tuple[Case, list[dict[str, Any]]]:
+    """The effective case of a stopped run and its recorded cases (refuses a finished run)."""
+    from slv_mdao.case import load_case
+
+    done = _read_json(out / RESULT_FILE)
+    if done is not None and done.get("status", "finished") == "finished":
+        raise InputError(
+            "command line", "--resume", str(out), "the run has finished: nothing to resume"
+        )
+    # the effective case, under the name and overrides the run started with
+    case = dataclasses.replace(
+        load_case(out / CASE_FILE),
+        source=old.get("case", str(out / CASE_FILE)),
+        overrides=tuple(old.get("overrides", ())),
+    )
+    return case, _cases_to_replay(out)
 
 
 def _read_json(path: Path) -> dict[str, Any] | None:
@@ -358,8 +385,18 @@ def _self_contained(path: Path) -> None:
 
 
 def _cases_to_replay(out: Path) -> list[dict[str, Any]]:
-    """The recorded cases of a stopped run, moved to ``REPLAY_SOURCE_FILE``."""
+    """The recorded cases of a stopped run, moved to ``REPLAY_SOURCE_FILE``.
+
+    A run under MPI that was killed leaves its ranks' files (``cases.sqlite_<rank>``):
+    they are merged into ``cases.sqlite`` first.
+    """
     rec, src = out / RECORDER_FILE, out / REPLAY_SOURCE_FILE
+    parts, _ = rank_recording_files(rec)
+    if parts and not rec.is_file():
+        try:
+            merge_rank_recordings(rec)
+        except (ValueError, OSError, sqlite3.Error):  # unreadable: nothing to replay from them
+            pass
     if src.is_file():  # a resume stopped during its replay: keep the file that holds more
         if _count_cases(rec) > _count_cases(src):
             src.unlink()
@@ -396,6 +433,20 @@ def _run(
     run's ``case``, ``overrides`` and ``command`` (and the resume's own), kept in
     ``run.json`` and ``result.json``.
     """
+    with parallel.one_blas_thread():  # the same numbers serial, in a pool, under MPI
+        return _run_ga(case, out, stop, progress, command, replay, keep)
+
+
+def _run_ga(
+    case: Case,
+    out: Path,
+    stop: StopOnSignal | None,
+    progress: bool,
+    command: str | None,
+    replay: list[dict[str, Any]] | None,
+    keep: dict[str, Any] | None,
+) -> dict[str, Any]:
+    """:func:`_run` on one BLAS thread."""
     opt = case.optimizer
     pop_size, generations, seed, algorithm = (
         opt.pop_size,
@@ -406,7 +457,10 @@ def _run(
     rec_path = out / RECORDER_FILE
     budget = evaluation_budget(pop_size, generations)
     obj_name = objective_output(case)
-    write_settings(
+    root = parallel.is_root()  # under MPI only rank 0 writes the folder and prints
+    progress = progress and root
+    parallel.root_decides(
+        write_settings,
         out,
         {
             "command_kind": "optimize",
@@ -419,10 +473,11 @@ def _run(
             "seed": seed,
             "budget": budget,
             "command": command,
+            "mpi_ranks": parallel.size(),
             **(keep or {}),
         },
     )
-    if replay is None:
+    if replay is None and root:
         (out / CASE_FILE).write_text(case.to_toml(command=command))
 
     callback = ProgressCallback(
@@ -443,7 +498,7 @@ def _run(
 
             driver.on_replay_done = replay_done
     driver.add_recorder(RunRecorder(str(rec_path)))
-    prob = build_problem(case, driver=driver)
+    prob = build_problem(case, driver=driver, **parallel.problem_kwargs())
     t0 = time.perf_counter()
     stopped: RunStopped | None = None
     try:
@@ -460,6 +515,11 @@ def _run(
         prob.run_model()
     with contextlib.suppress(Exception):  # a recorder that failed may fail to close
         prob.cleanup()
+    if parallel.world() is not None:  # the ranks' files, closed, into the serial layout
+        parallel.barrier()
+        if root:
+            with contextlib.suppress(ValueError, OSError, sqlite3.Error):
+                merge_rank_recordings(rec_path)
 
     status = "finished"
     if isinstance(stopped, RecorderFault):
@@ -481,22 +541,35 @@ def _run(
     result["status"] = status
     if keep:
         result.update({k: keep[k] for k in ("case", "overrides", "command") if k in keep})
+    if stopped is not None:
+        result["stopped_by"] = str(stopped)
+    if root:
+        _write_result(out, result, replay, n_evals, status, stopped)
+    result["out_dir"] = str(out)
+    if stopped is not None:
+        stopped.result = result
+        raise stopped
+    return result
+
+
+def _write_result(
+    out: Path,
+    result: dict[str, Any],
+    replay: list[dict[str, Any]] | None,
+    n_evals: int,
+    status: str,
+    stopped: RunStopped | None,
+) -> None:
+    """``result.json`` and the status in ``run.json`` (the root only)."""
     if replay is not None and n_evals >= len(replay) and status in ("finished", "interrupted"):
         # every replayed case is recorded again in cases.sqlite
         (out / REPLAY_SOURCE_FILE).unlink(missing_ok=True)
-    if stopped is not None:
-        result["stopped_by"] = str(stopped)
     try:
         write_json_atomic(out / RESULT_FILE, json_safe(result))
     except OSError:
         if stopped is None:
             raise
     update_status(out, status, evaluations=n_evals)
-    result["out_dir"] = str(out)
-    if stopped is not None:
-        stopped.result = result
-        raise stopped
-    return result
 
 
 def _result(
