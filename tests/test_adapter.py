@@ -198,3 +198,118 @@ def test_check_partials_skips_an_excluded_component():
     p.run_model()
     data = p.check_partials(out_stream=None)
     assert "c" not in data, "Component._no_check_partials is no longer honoured"
+
+
+def test_pymoo_evaluator_eval_passes_each_batch_to_eval_once():
+    from pymoo.core.evaluator import Evaluator
+    from pymoo.core.population import Population
+    from pymoo.problems import get_problem
+
+    assert _params(Evaluator._eval)[:4] == ["self", "problem", "pop", "evaluate_values_of"], (
+        "pymoo Evaluator._eval changed its signature"
+    )
+
+    class Count(adapter.BatchEvaluatorBase):
+        def __init__(self):
+            super().__init__()
+            self.batches = []
+
+        def evaluate_batch(self, n, run):
+            self.batches.append(n)
+            run()
+
+    ev = Count()
+    prob = get_problem("sphere", n_var=2)
+    pop = Population.new(X=np.random.default_rng(0).random((5, 2)))
+    ev.eval(prob, pop)
+    ev.eval(prob, pop)  # already evaluated: no batch
+    more = Population.merge(pop, Population.new(X=np.random.default_rng(1).random((3, 2))))
+    ev.eval(prob, more)  # only the three new ones
+    assert ev.batches == [5, 3] and ev.n_eval == 8
+    assert np.all(np.isfinite(more.get("F")))
+
+
+def test_pymoo_driver_keeps_the_problem_comm(small_run_dir, paper_case):
+    from slv_mdao.model.problem import build_problem
+
+    drv = RobustPymooDriver(optimizer="MixedVariableGA")
+    prob = build_problem(paper_case, driver=drv)
+    assert hasattr(drv, "_problem_comm"), "pymooDriver._problem_comm is gone"
+    assert drv._problem_comm is prob.comm
+    assert adapter.population_comm(drv) is None  # one process: no population split
+    src = inspect.getsource(om.pymooDriver.run)
+    assert "MPIElementwiseRunner(self._problem_comm" in src, "pymooDriver's MPI runner changed"
+    runner = inspect.getsource(inspect.getmodule(om.pymooDriver).MPIElementwiseRunner.__call__)
+    assert "range(self.color, n, self.n_groups)" in runner, "the runner no longer round-robins"
+
+
+def _split_like_ranks(src, dst, n_ranks=2):
+    """Per-rank files as SqliteRecorder writes them under MPI, from a serial run's file."""
+    import shutil
+
+    meta = dst.with_name(dst.name + "_meta")
+    shutil.copyfile(src, meta)
+    conn = sqlite3.connect(str(meta))
+    for t in (
+        "global_iterations",
+        "driver_iterations",
+        "driver_derivatives",
+        "problem_cases",
+        "system_iterations",
+        "solver_iterations",
+    ):
+        conn.execute(f"DROP TABLE {t}")
+    conn.commit()
+    conn.close()
+    rows = sqlite3.connect(str(src)).execute("SELECT * FROM driver_iterations").fetchall()
+    for r in range(n_ranks):
+        part = dst.with_name(f"{dst.name}_{r}")
+        shutil.copyfile(src, part)
+        conn = sqlite3.connect(str(part))
+        for t in ("metadata", "driver_metadata", "system_metadata", "solver_metadata"):
+            conn.execute(f"DROP TABLE {t}")
+        conn.execute("DELETE FROM driver_iterations")
+        conn.execute("DELETE FROM global_iterations")
+        mine = [row for row in rows if row[0] == 1 or (row[0] - 2) % n_ranks == r]
+        for n, row in enumerate(mine, start=1):
+            name, k = row[2].split(":", 1)[1].rsplit("|", 1)
+            conn.execute(
+                "INSERT INTO driver_iterations VALUES(?,?,?,?,?,?,?,?,?)",
+                (n, n, f"rank{r}:{name}|{k}", *row[3:]),
+            )
+            conn.execute("INSERT INTO global_iterations VALUES(?,?,?,?)", (n, "driver", n, name))
+        conn.commit()
+        conn.close()
+
+
+def test_merge_rank_recordings_gives_the_serial_file(small_run_dir, tmp_path):
+    src = small_run_dir / "cases.sqlite"
+    dst = tmp_path / "cases.sqlite"
+    _split_like_ranks(src, dst)
+    parts, meta = adapter.rank_recording_files(dst)
+    assert [p.name for p in parts] == ["cases.sqlite_0", "cases.sqlite_1"] and meta.is_file()
+    n = adapter.merge_rank_recordings(dst)
+    assert n == len(adapter.read_driver_cases(src))
+    assert adapter.read_driver_cases(dst) == adapter.read_driver_cases(src)
+    assert not any(tmp_path.glob("cases.sqlite_*"))
+    a, b = om.CaseReader(str(src)), om.CaseReader(str(dst))
+    names = a.list_cases("driver", out_stream=None)
+    assert b.list_cases("driver", out_stream=None) == names
+    for name in (names[0], names[-1]):
+        ca, cb = a.get_case(name), b.get_case(name)
+        assert ca.outputs.keys() == cb.outputs.keys()
+        assert all(np.array_equal(ca.outputs[k], cb.outputs[k]) for k in ca.outputs)
+
+
+def test_merge_rank_recordings_refuses_other_layouts(small_run_dir, tmp_path):
+    dst = tmp_path / "cases.sqlite"
+    with pytest.raises(ValueError, match="no per-rank"):
+        adapter.merge_rank_recordings(dst)
+    _split_like_ranks(small_run_dir / "cases.sqlite", dst)
+    conn = sqlite3.connect(str(tmp_path / "cases.sqlite_meta"))
+    conn.execute("UPDATE metadata SET format_version = 999")
+    conn.commit()
+    conn.close()
+    with pytest.raises(ValueError, match="format 999"):
+        adapter.merge_rank_recordings(dst)
+    assert not dst.exists()

@@ -1,0 +1,247 @@
+"""``optimize`` and ``enumerate`` under ``mpiexec -n 2``: the same result as without MPI.
+
+Each test runs ``slv-mdao`` on 2 ranks (``--allow-run-as-root`` when root) and compares
+with a serial run (``optimize``) or a process pool (``enumerate``) of the same seed: the
+same best design, the same recorded cases (each once, in the serial order), the same
+certificate. Also: the lock refuses a second run on every rank (exit 2, one line), and a
+stopped MPI run resumes to the uninterrupted result. Needs the ``mpi`` extra.
+"""
+
+import json
+import os
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from slv_mdao.adapter import read_driver_cases
+from slv_mdao.names import LOCK_FILE, RECORDER_FILE, RESULT_FILE
+from slv_mdao.testing import PAPER_CASE
+
+try:
+    import mpi4py  # noqa: F401
+    import petsc4py  # noqa: F401
+except ImportError:
+    pytest.skip("mpi4py/petsc4py not installed: pip install -e '.[mpi]'", allow_module_level=True)
+
+BIN = Path(sys.executable).parent
+MPIEXEC = shutil.which("mpiexec", path=str(BIN)) or shutil.which("mpiexec")
+if MPIEXEC is None:
+    pytest.skip("mpiexec not found: pip install -e '.[mpi]'", allow_module_level=True)
+EXE = str(BIN / "slv-mdao")
+#: result.json fields that depend on the clock, the command line or the folder
+VOLATILE = {"wall_time_s", "time_per_evaluation_ms", "recorder", "command", "stopped_by"}
+
+
+def mpi(n: int = 2) -> list[str]:
+    cmd = [MPIEXEC, "-n", str(n), "--oversubscribe"]
+    if os.geteuid() == 0:
+        cmd.insert(1, "--allow-run-as-root")
+    return cmd
+
+
+def env():
+    return dict(os.environ, OPENMDAO_REPORTS="0", MPLBACKEND="Agg")
+
+
+def run(cmd, timeout=600):
+    return subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=timeout)
+
+
+def optimize_cmd(out: Path, algorithm: str, pop: int, gen: int) -> list[str]:
+    return [
+        EXE,
+        "optimize",
+        str(PAPER_CASE),
+        "--pop",
+        str(pop),
+        "--gen",
+        str(gen),
+        "--seed",
+        "5",
+        "--algorithm",
+        algorithm,
+        "--out",
+        str(out),
+        "--quiet",
+        "--no-report",
+    ]
+
+
+def result(folder: Path) -> dict:
+    res = json.loads((folder / RESULT_FILE).read_text())
+    res["history"] = [{k: v for k, v in row.items() if k != "wall_s"} for row in res["history"]]
+    return {k: v for k, v in res.items() if k not in VOLATILE}
+
+
+def recorded(folder: Path) -> list[tuple]:
+    """Each recorded case: its name and everything recorded but the clock."""
+    conn = sqlite3.connect(str(folder / RECORDER_FILE))
+    try:
+        names = [r[0] for r in conn.execute("SELECT iteration_coordinate FROM driver_iterations")]
+    finally:
+        conn.close()
+    cases = read_driver_cases(folder / RECORDER_FILE)
+    return [
+        (name, c["success"], c["msg"], json.dumps(c["outputs"], sort_keys=True))
+        for name, c in zip(names, cases, strict=True)
+    ]
+
+
+@pytest.fixture(scope="module")
+def serial_runs(tmp_path_factory):
+    """Serial reference runs (in this process), one per algorithm setting."""
+    from slv_mdao.case import load_case
+    from slv_mdao.optimization.run import optimize
+
+    case = load_case(PAPER_CASE)
+    out = {}
+    for algorithm, pop, gen in (("MixedVariableGA", 10, 3), ("PairNichingGA", 10, 80)):
+        folder = tmp_path_factory.mktemp(f"serial-{algorithm}")
+        optimize(
+            case,
+            pop_size=pop,
+            generations=gen,
+            seed=5,
+            algorithm=algorithm,
+            out_dir=folder,
+            progress=False,
+            command=" ".join(optimize_cmd(folder, algorithm, pop, gen)),
+            overwrite=True,
+        )
+        out[algorithm] = folder
+    return out
+
+
+@pytest.mark.parametrize(
+    "algorithm, pop, gen", [("MixedVariableGA", 10, 3), ("PairNichingGA", 10, 80)]
+)
+def test_optimize_on_two_ranks_equals_the_serial_run(serial_runs, tmp_path, algorithm, pop, gen):
+    out = tmp_path / "mpi"
+    p = run(mpi() + optimize_cmd(out, algorithm, pop, gen))
+    assert p.returncode in (0, 1), p.stderr
+    ref = serial_runs[algorithm]
+    got, want = result(out), result(ref)
+    assert got["best"] == want["best"] and got["best_iteration"] == want["best_iteration"]
+    assert got == want
+    cases, ref_cases = recorded(out), recorded(ref)
+    assert len(cases) == got["evaluations"]  # each case once: the initial point, the
+    assert len({c[0] for c in cases}) == len(cases)  # populations, the final point
+    assert cases == ref_cases  # the same cases, in the serial order, under the same names
+    # the ranks' own files are merged away; the folder is released
+    assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in ref.iterdir())
+    run_json = json.loads((out / "run.json").read_text())
+    assert run_json["mpi_ranks"] == 2 and run_json["status"] == "finished"
+    assert not (out / LOCK_FILE).exists()
+
+
+def test_the_lock_refuses_a_second_run_on_every_rank(tmp_path):
+    out = tmp_path / "busy"
+    out.mkdir()
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(300)"])
+    try:
+        (out / LOCK_FILE).write_text(json.dumps({"pid": holder.pid}))
+        before = sorted(os.listdir(out))
+        p = run(mpi() + optimize_cmd(out, "MixedVariableGA", 10, 3), timeout=300)
+    finally:
+        holder.kill()
+        holder.wait()
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert p.returncode == 2, p.stderr
+    assert len(lines) == 1 and "in use by another slv-mdao process" in lines[0], p.stderr
+    assert f"pid {holder.pid}" in lines[0] and "Traceback" not in p.stderr + p.stdout
+    assert sorted(os.listdir(out)) == before
+
+
+def test_a_bad_flag_stops_every_rank_with_one_line(tmp_path):
+    p = run(mpi() + optimize_cmd(tmp_path / "x", "MixedVariableGA", 1, 3), timeout=300)
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert p.returncode == 2 and len(lines) == 1 and "--pop" in lines[0], p.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def count_cases(folder: Path) -> int:
+    n = 0
+    for part in folder.glob(RECORDER_FILE + "_[0-9]"):
+        try:
+            conn = sqlite3.connect(str(part), timeout=0.1)
+            try:
+                n += conn.execute("SELECT COUNT(*) FROM driver_iterations").fetchone()[0]
+            finally:
+                conn.close()
+        except sqlite3.Error:
+            pass
+    return n
+
+
+def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path):
+    out = tmp_path / "stopped"
+    proc = subprocess.Popen(
+        mpi() + optimize_cmd(out, "PairNichingGA", 10, 80),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=env(),
+    )
+    try:
+        t0 = time.time()
+        while time.time() - t0 < 300 and proc.poll() is None:
+            if count_cases(out) >= 300:
+                proc.send_signal(signal.SIGINT)
+                break
+            time.sleep(0.05)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode not in (0, 1), "the run finished before it was stopped"
+    stopped = json.loads((out / RESULT_FILE).read_text())
+    assert stopped["status"] == "interrupted", err
+    assert (
+        300
+        <= len(read_driver_cases(out / RECORDER_FILE))
+        < result(serial_runs["PairNichingGA"])["evaluations"]
+    )
+    p = run(mpi() + [EXE, "optimize", "--resume", str(out), "--quiet", "--no-report"])
+    assert p.returncode in (0, 1), p.stderr
+    ref = serial_runs["PairNichingGA"]
+    got, want = result(out), result(ref)
+    for k in ("best", "best_iteration", "evaluations", "failed_evaluations", "history"):
+        assert got[k] == want[k], k
+    assert recorded(out) == recorded(ref)
+
+
+def test_enumerate_on_two_ranks_equals_the_pool(tmp_path):
+    text = PAPER_CASE.read_text().replace(
+        "stage1_candidates = [11, 12, 13, 14]", "stage1_candidates = [12]"
+    )
+    text = text.replace(
+        "stage2_candidates = [21, 22, 23, 24, 25, 26, 27]", "stage2_candidates = [22, 23, 24]"
+    )
+    case = tmp_path / "small.toml"
+    case.write_text(text)
+    flags = ["--starts", "1", "--ga-budget", "80", "--maxiter", "5", "--quiet"]
+    pool, ranks = tmp_path / "pool", tmp_path / "mpi"
+    p = run([EXE, "enumerate", str(case), "--out", str(pool), "--workers", "2", *flags])
+    assert p.returncode == 0, p.stderr
+    p = run(mpi() + [EXE, "enumerate", str(case), "--out", str(ranks), *flags])
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.count("certificate:") == 1  # rank 0 prints, once
+
+    def cert(folder):
+        c = json.loads((folder / "certificate.json").read_text())
+        for k in ("wall_time_s", "command"):
+            c.pop(k)
+        for e in c["pairs"]:
+            e.pop("wall_time_s")
+        return c
+
+    got, want = cert(ranks), cert(pool)
+    assert len(got["pairs"]) == 3 and got["complete"]
+    assert got == want
+    assert sorted(os.listdir(ranks / "pairs")) == sorted(os.listdir(pool / "pairs"))
+    assert json.loads((ranks / "run.json").read_text())["mpi_ranks"] == 2
