@@ -280,7 +280,10 @@ def merge_rank_recordings(path: str | Path) -> int:
     ``iteration_coordinate`` (the driver numbers its evaluations globally across the
     ranks, see ``RobustPymooDriver``); a case recorded on several ranks (the initial point
     and the final re-evaluation, which every rank runs) is kept once, from the lowest
-    rank. Coordinates become ``rank0:<driver>|<n>``, ids and counters ``1..N``: the
+    rank; only the unbroken run of numbers from 0 is kept (a run killed under MPI leaves
+    ranks that recorded further than others; the cases past the first gap are evaluated
+    again by ``--resume``). Coordinates become ``rank0:<driver>|<n>``, ids and counters
+    ``1..N``: the
     layout of a serial run's file, which ``om.CaseReader`` and :func:`read_driver_cases`
     read. The per-rank files, the metadata file and their SQLite side files are removed.
     Returns the number of cases.
@@ -324,27 +327,42 @@ def merge_rank_recordings(path: str | Path) -> int:
     shutil.copyfile(meta, tmp)
     conn = sqlite3.connect(str(tmp))
     try:
-        fmt = conn.execute("SELECT format_version FROM metadata").fetchone()[0]
-        if fmt not in KNOWN_RECORDER_FORMATS:
-            raise ValueError(f"recorder format {fmt} is not one of {KNOWN_RECORDER_FORMATS}")
-        with conn:
-            for sql in schema:
-                conn.execute(sql)
-            for n, (k, (name, *rest)) in enumerate(sorted(rows.items()), start=1):
-                conn.execute(
-                    "INSERT INTO driver_iterations(id, counter, iteration_coordinate, "
-                    "timestamp, success, msg, inputs, outputs, residuals) "
-                    "VALUES(?,?,?,?,?,?,?,?,?)",
-                    (n, n, f"rank0:{name}|{k}", *rest),
-                )
-                conn.execute(
-                    "INSERT INTO global_iterations(id, record_type, rowid, source) VALUES(?,?,?,?)",
-                    (n, "driver", n, name),
-                )
-    finally:
+        _write_merged(conn, rows, schema)
+    except BaseException:
         conn.close()
+        tmp.unlink(missing_ok=True)
+        raise
+    conn.close()
     os.replace(tmp, path)
     for p in [*parts, meta]:
         for q in (p, Path(f"{p}-wal"), Path(f"{p}-shm"), Path(f"{p}-journal")):
             q.unlink(missing_ok=True)
-    return len(rows)
+    kept = 0
+    while kept in rows:
+        kept += 1
+    return kept
+
+
+def _write_merged(conn: sqlite3.Connection, rows: dict[int, tuple], schema: list[str]) -> None:
+    """Fill a copy of the metadata file with the tables and the unbroken run of cases."""
+    fmt = conn.execute("SELECT format_version FROM metadata").fetchone()[0]
+    if fmt not in KNOWN_RECORDER_FORMATS:
+        raise ValueError(f"recorder format {fmt} is not one of {KNOWN_RECORDER_FORMATS}")
+    kept = 0
+    while kept in rows:
+        kept += 1
+    with conn:
+        for sql in schema:
+            conn.execute(sql)
+        for n, k in enumerate(range(kept), start=1):
+            name, *rest = rows[k]
+            conn.execute(
+                "INSERT INTO driver_iterations(id, counter, iteration_coordinate, "
+                "timestamp, success, msg, inputs, outputs, residuals) "
+                "VALUES(?,?,?,?,?,?,?,?,?)",
+                (n, n, f"rank0:{name}|{k}", *rest),
+            )
+            conn.execute(
+                "INSERT INTO global_iterations(id, record_type, rowid, source) VALUES(?,?,?,?)",
+                (n, "driver", n, name),
+            )

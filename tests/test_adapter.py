@@ -313,3 +313,18 @@ def test_merge_rank_recordings_refuses_other_layouts(small_run_dir, tmp_path):
     with pytest.raises(ValueError, match="format 999"):
         adapter.merge_rank_recordings(dst)
     assert not dst.exists()
+
+
+def test_merge_rank_recordings_keeps_the_unbroken_run_of_cases(small_run_dir, tmp_path):
+    """A rank killed one case behind the other: the cases past the gap are dropped."""
+    src = small_run_dir / "cases.sqlite"
+    dst = tmp_path / "cases.sqlite"
+    _split_like_ranks(src, dst)
+    conn = sqlite3.connect(str(tmp_path / "cases.sqlite_1"))
+    gone = conn.execute("SELECT iteration_coordinate FROM driver_iterations").fetchall()[1][0]
+    conn.execute("DELETE FROM driver_iterations WHERE iteration_coordinate = ?", (gone,))
+    conn.commit()
+    conn.close()
+    k = int(gone.rsplit("|", 1)[1])
+    assert adapter.merge_rank_recordings(dst) == k
+    assert adapter.read_driver_cases(dst) == adapter.read_driver_cases(src)[:k]

@@ -53,6 +53,11 @@ def run(cmd, timeout=600):
     return subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=timeout)
 
 
+def our_lines(stderr: str) -> list[str]:
+    """The lines slv-mdao printed (mpiexec adds its own block about a non-zero exit)."""
+    return [ln for ln in stderr.splitlines() if ln.startswith("slv-mdao")]
+
+
 def optimize_cmd(out: Path, algorithm: str, pop: int, gen: int) -> list[str]:
     return [
         EXE,
@@ -151,7 +156,7 @@ def test_the_lock_refuses_a_second_run_on_every_rank(tmp_path):
     finally:
         holder.kill()
         holder.wait()
-    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    lines = our_lines(p.stderr)
     assert p.returncode == 2, p.stderr
     assert len(lines) == 1 and "in use by another slv-mdao process" in lines[0], p.stderr
     assert f"pid {holder.pid}" in lines[0] and "Traceback" not in p.stderr + p.stdout
@@ -159,9 +164,11 @@ def test_the_lock_refuses_a_second_run_on_every_rank(tmp_path):
 
 
 def test_a_bad_flag_stops_every_rank_with_one_line(tmp_path):
+    """Every rank refuses (exit 2), rank 0 alone prints the line: none waits for another."""
     p = run(mpi() + optimize_cmd(tmp_path / "x", "MixedVariableGA", 1, 3), timeout=300)
-    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    lines = our_lines(p.stderr)
     assert p.returncode == 2 and len(lines) == 1 and "--pop" in lines[0], p.stderr
+    assert "Traceback" not in p.stderr + p.stdout
     assert not (tmp_path / "x").exists()
 
 
@@ -179,7 +186,14 @@ def count_cases(folder: Path) -> int:
     return n
 
 
-def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path):
+@pytest.mark.parametrize(
+    "sig, clean",
+    [
+        (signal.SIGUSR1, True),  # mpiexec passes SIGUSR1 on: every rank stops cleanly
+        (signal.SIGINT, False),  # mpiexec kills the ranks at once: their files are left
+    ],
+)
+def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path, sig, clean):
     out = tmp_path / "stopped"
     proc = subprocess.Popen(
         mpi() + optimize_cmd(out, "PairNichingGA", 10, 80),
@@ -191,28 +205,34 @@ def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path):
         t0 = time.time()
         while time.time() - t0 < 300 and proc.poll() is None:
             if count_cases(out) >= 300:
-                proc.send_signal(signal.SIGINT)
+                proc.send_signal(sig)
                 break
             time.sleep(0.05)
         _, err = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             proc.kill()
+    err = err.decode()
     assert proc.returncode not in (0, 1), "the run finished before it was stopped"
-    stopped = json.loads((out / RESULT_FILE).read_text())
-    assert stopped["status"] == "interrupted", err
-    assert (
-        300
-        <= len(read_driver_cases(out / RECORDER_FILE))
-        < result(serial_runs["PairNichingGA"])["evaluations"]
-    )
+    ref = serial_runs["PairNichingGA"]
+    total = result(ref)["evaluations"]
+    if clean:
+        assert proc.returncode == 130, err
+        stopped = json.loads((out / RESULT_FILE).read_text())
+        assert stopped["status"] == "interrupted", err
+        assert 300 <= len(read_driver_cases(out / RECORDER_FILE)) < total
+        assert [ln for ln in our_lines(err) if "interrupted" in ln], err
+    else:  # killed: no result.json, the ranks' files, a stale lock
+        assert not (out / RESULT_FILE).exists() and not (out / RECORDER_FILE).exists()
+        assert count_cases(out) >= 300
     p = run(mpi() + [EXE, "optimize", "--resume", str(out), "--quiet", "--no-report"])
     assert p.returncode in (0, 1), p.stderr
-    ref = serial_runs["PairNichingGA"]
     got, want = result(out), result(ref)
     for k in ("best", "best_iteration", "evaluations", "failed_evaluations", "history"):
         assert got[k] == want[k], k
+    assert got["status"] == "finished"
     assert recorded(out) == recorded(ref)
+    assert not list(out.glob(RECORDER_FILE + "_*")) and not (out / LOCK_FILE).exists()
 
 
 def test_enumerate_on_two_ranks_equals_the_pool(tmp_path):

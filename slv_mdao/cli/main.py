@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from slv_mdao.errors import InputError
-from slv_mdao.optimization.parallel import is_root
+from slv_mdao.optimization.parallel import barrier, is_root
 
 EXIT_INPUT_ERROR = 2  # also slv_mdao.optimization.runfolder.EXIT_INPUT_ERROR
 
@@ -419,16 +419,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     from slv_mdao.optimization.runfolder import RunInterrupted, RunStopped
 
     try:
-        return int(args.func(args) or 0)
+        rc = int(args.func(args) or 0)
     except InputError as exc:  # under mpiexec every rank stops, rank 0 says why
         if is_root():
             print(f"slv-mdao: error: {exc}", file=sys.stderr)
-        return EXIT_INPUT_ERROR
+        rc = EXIT_INPUT_ERROR
     except RunStopped as exc:
         if is_root():
             msg = _stop_message(exc, isinstance(exc, RunInterrupted))
             print(f"slv-mdao: {msg}", file=sys.stderr)
-        return exc.exit_code
+        rc = exc.exit_code
+    barrier()  # under mpiexec: a rank that exits non-zero first gets rank 0 killed
+    return rc
 
 
 def _stop_message(exc: BaseException, interrupted: bool) -> str:

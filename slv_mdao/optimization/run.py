@@ -545,6 +545,7 @@ def _run_ga(
         result["stopped_by"] = str(stopped)
     if root:
         _write_result(out, result, replay, n_evals, status, stopped)
+    parallel.barrier()  # no rank leaves (mpiexec may then stop the others) before rank 0 wrote
     result["out_dir"] = str(out)
     if stopped is not None:
         stopped.result = result

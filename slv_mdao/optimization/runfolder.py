@@ -278,6 +278,9 @@ def claim_folder(
                     shutil.rmtree(p)
                 elif p.exists():
                     p.unlink()
+            for p in Path(folder).glob(RECORDER_FILE + "_*"):  # an MPI run's rank files
+                if p.is_file():
+                    p.unlink()
     except BaseException:
         lock.release()
         raise
@@ -362,8 +365,23 @@ def read_settings(folder: str | Path) -> dict[str, Any] | None:
     return data
 
 
+def stop_signals() -> tuple[int, ...]:
+    """The signals that stop a run cleanly: SIGINT, SIGTERM, and SIGUSR1 under MPI.
+
+    OpenMPI's ``mpiexec`` does not pass SIGINT or SIGTERM on to the ranks: it kills them at
+    once (the run is then a killed run, which ``--resume`` continues). It does pass SIGUSR1
+    on, so ``kill -USR1 <pid of mpiexec>`` stops an MPI run cleanly.
+    """
+    from slv_mdao.optimization.parallel import world
+
+    sigs = (signal.SIGINT, signal.SIGTERM)
+    if world() is not None and hasattr(signal, "SIGUSR1"):
+        sigs += (signal.SIGUSR1,)
+    return sigs
+
+
 class StopOnSignal:
-    """SIGINT and SIGTERM ask the run to stop between two evaluations.
+    """SIGINT and SIGTERM (and SIGUSR1 under MPI) ask the run to stop between evaluations.
 
     While active, the first signal sets :attr:`requested` (checked by the driver after
     each recorded case, which then raises :class:`RunInterrupted`); a second signal raises
@@ -390,7 +408,7 @@ class StopOnSignal:
         import threading
 
         if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
+            for sig in stop_signals():
                 self._old[sig] = signal.signal(sig, self._handle)
         return self
 
