@@ -36,7 +36,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 import sqlite3
 import zlib
 from collections.abc import Callable
@@ -324,9 +323,13 @@ def merge_rank_recordings(path: str | Path) -> int:
             conn.close()
     tmp = path.with_name(path.name + ".merging")
     tmp.unlink(missing_ok=True)
-    shutil.copyfile(meta, tmp)
     conn = sqlite3.connect(str(tmp))
     try:
+        src = sqlite3.connect(str(meta))  # through the write-ahead log a killed run left
+        try:
+            src.backup(conn)
+        finally:
+            src.close()
         _write_merged(conn, rows, schema)
     except BaseException:
         conn.close()

@@ -213,7 +213,6 @@ def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path, s
         if proc.poll() is None:
             proc.kill()
     err = err.decode()
-    assert proc.returncode not in (0, 1), "the run finished before it was stopped"
     ref = serial_runs["PairNichingGA"]
     total = result(ref)["evaluations"]
     if clean:
@@ -222,7 +221,7 @@ def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path, s
         assert stopped["status"] == "interrupted", err
         assert 300 <= len(read_driver_cases(out / RECORDER_FILE)) < total
         assert [ln for ln in our_lines(err) if "interrupted" in ln], err
-    else:  # killed: no result.json, the ranks' files, a stale lock
+    else:  # killed (mpiexec exits 1): no result.json, the ranks' files, a stale lock
         assert not (out / RESULT_FILE).exists() and not (out / RECORDER_FILE).exists()
         assert count_cases(out) >= 300
     p = run(mpi() + [EXE, "optimize", "--resume", str(out), "--quiet", "--no-report"])
