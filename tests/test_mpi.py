@@ -34,6 +34,8 @@ MPIEXEC = shutil.which("mpiexec", path=str(BIN)) or shutil.which("mpiexec")
 if MPIEXEC is None:
     pytest.skip("mpiexec not found: pip install -e '.[mpi]'", allow_module_level=True)
 EXE = str(BIN / "slv-mdao")
+#: the seed of every run here: PairNichingGA 10 x 80 finds a feasible design with it
+SEED = 4
 #: result.json fields that depend on the clock, the command line or the folder
 VOLATILE = {"wall_time_s", "time_per_evaluation_ms", "recorder", "command", "stopped_by"}
 
@@ -68,7 +70,7 @@ def optimize_cmd(out: Path, algorithm: str, pop: int, gen: int) -> list[str]:
         "--gen",
         str(gen),
         "--seed",
-        "5",
+        str(SEED),
         "--algorithm",
         algorithm,
         "--out",
@@ -112,7 +114,7 @@ def serial_runs(tmp_path_factory):
             case,
             pop_size=pop,
             generations=gen,
-            seed=5,
+            seed=SEED,
             algorithm=algorithm,
             out_dir=folder,
             progress=False,
@@ -132,6 +134,8 @@ def test_optimize_on_two_ranks_equals_the_serial_run(serial_runs, tmp_path, algo
     assert p.returncode in (0, 1), p.stderr
     ref = serial_runs[algorithm]
     got, want = result(out), result(ref)
+    if algorithm == "PairNichingGA":  # a feasible best found mid-run, polish included
+        assert want["best"] is not None and want["polish"]
     assert got["best"] == want["best"] and got["best_iteration"] == want["best_iteration"]
     assert got == want
     cases, ref_cases = recorded(out), recorded(ref)
