@@ -321,7 +321,7 @@ def merge_rank_recordings(path: str | Path) -> int:
                 rows.setdefault(int(m.group(3)), (m.group(2), *rest))
         finally:
             conn.close()
-    tmp = path.with_name(path.name + ".merging")
+    tmp = path.with_name(path.name + "_merging")  # --overwrite removes <recorder>_*
     tmp.unlink(missing_ok=True)
     conn = sqlite3.connect(str(tmp))
     try:

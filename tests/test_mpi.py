@@ -190,14 +190,32 @@ def count_cases(folder: Path) -> int:
     return n
 
 
+def descendants(pid: int) -> list[int]:
+    """The processes started by ``pid`` (here: mpiexec's daemon and the ranks), from /proc."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    out, todo = [], [pid]
+    while todo:
+        for c in children.get(todo.pop(), []):
+            out.append(c)
+            todo.append(c)
+    return out
+
+
 @pytest.mark.parametrize(
-    "sig, clean",
+    "how",
     [
-        (signal.SIGUSR1, True),  # mpiexec passes SIGUSR1 on: every rank stops cleanly
-        (signal.SIGINT, False),  # mpiexec kills the ranks at once: their files are left
+        "SIGUSR1",  # mpiexec passes SIGUSR1 on: every rank stops cleanly after the batch
+        "SIGKILL",  # the ranks killed: their files are left, no result.json
+        "SIGINT",  # Ctrl-C: mpiexec sends the ranks SIGTERM, then kills them: either of both
     ],
 )
-def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path, sig, clean):
+def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path, how):
     out = tmp_path / "stopped"
     proc = subprocess.Popen(
         mpi() + optimize_cmd(out, "PairNichingGA", 10, 80),
@@ -209,7 +227,11 @@ def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path, s
         t0 = time.time()
         while time.time() - t0 < 300 and proc.poll() is None:
             if count_cases(out) >= 300:
-                proc.send_signal(sig)
+                if how == "SIGKILL":
+                    for pid in descendants(proc.pid):
+                        os.kill(pid, signal.SIGKILL)
+                else:
+                    proc.send_signal(getattr(signal, how))
                 break
             time.sleep(0.05)
         _, err = proc.communicate(timeout=300)
@@ -219,15 +241,18 @@ def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path, s
     err = err.decode()
     ref = serial_runs["PairNichingGA"]
     total = result(ref)["evaluations"]
-    if clean:
+    if how == "SIGUSR1":
         assert proc.returncode == 130, err
         stopped = json.loads((out / RESULT_FILE).read_text())
         assert stopped["status"] == "interrupted", err
         assert 300 <= len(read_driver_cases(out / RECORDER_FILE)) < total
         assert [ln for ln in our_lines(err) if "interrupted" in ln], err
-    else:  # killed (mpiexec exits 1): no result.json, the ranks' files, a stale lock
+    elif how == "SIGKILL":  # no result.json, the ranks' files, a stale lock
         assert not (out / RESULT_FILE).exists() and not (out / RECORDER_FILE).exists()
         assert count_cases(out) >= 300
+    else:  # stopped cleanly, or killed before, during or after rank 0's merge
+        done = out / RESULT_FILE
+        assert not done.exists() or json.loads(done.read_text())["status"] == "interrupted"
     p = run(mpi() + [EXE, "optimize", "--resume", str(out), "--quiet", "--no-report"])
     assert p.returncode in (0, 1), p.stderr
     got, want = result(out), result(ref)
