@@ -24,6 +24,7 @@ from slv_mdao.cli.checks import (
     image_suffixes,
 )
 from slv_mdao.errors import InputError
+from slv_mdao.optimization.parallel import barrier, is_root
 
 EXIT_INPUT_ERROR = 2  # also slv_mdao.optimization.runfolder.EXIT_INPUT_ERROR
 
@@ -238,9 +239,10 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             command=_command_line(args),
             overwrite=args.overwrite,
         )
-    if not args.no_report:
-        write_report(Path(result["out_dir"]), allow_import=args.allow_import)
-    print(format_summary(result, case))
+    if is_root():  # under mpiexec, rank 0 writes the report and prints
+        if not args.no_report:
+            write_report(Path(result["out_dir"]), allow_import=args.allow_import)
+        print(format_summary(result, case))
     return 0 if result.get("best") is not None else 1
 
 
@@ -306,8 +308,9 @@ def cmd_enumerate(args: argparse.Namespace) -> int:
             "overwrite": args.overwrite,
         }
     cert = enumerate_pairs(case, workers=args.workers, progress=not args.quiet, **kwargs)
-    write_certificate_report(cert, Path(cert["out_dir"]))
-    print(format_certificate(cert))
+    if is_root():  # under mpiexec, rank 0 writes the report and prints
+        write_certificate_report(cert, Path(cert["out_dir"]))
+        print(format_certificate(cert))
     return 0
 
 
@@ -475,13 +478,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     from slv_mdao.optimization.runfolder import RunInterrupted, RunStopped
 
     try:
-        return int(args.func(args) or 0)
-    except InputError as exc:
-        print(f"slv-mdao: error: {exc}", file=sys.stderr)
-        return EXIT_INPUT_ERROR
+        rc = int(args.func(args) or 0)
+    except InputError as exc:  # under mpiexec every rank stops, rank 0 says why
+        if is_root():
+            print(f"slv-mdao: error: {exc}", file=sys.stderr)
+        rc = EXIT_INPUT_ERROR
     except RunStopped as exc:
-        print(f"slv-mdao: {_stop_message(exc, isinstance(exc, RunInterrupted))}", file=sys.stderr)
-        return exc.exit_code
+        if is_root():
+            msg = _stop_message(exc, isinstance(exc, RunInterrupted))
+            print(f"slv-mdao: {msg}", file=sys.stderr)
+        rc = exc.exit_code
+    barrier()  # under mpiexec: a rank that exits non-zero first gets rank 0 killed
+    return rc
 
 
 def _stop_message(exc: BaseException, interrupted: bool) -> str:
