@@ -34,6 +34,13 @@ from slv_mdao.data.constraints import (
     active_constraints,
     mission_limits,
 )
+from slv_mdao.data.earth import (
+    LAUNCH_DIRECTIONS,
+    circular_speed,
+    inertial_launch_azimuth,
+    launch_azimuth,
+    reachable,
+)
 from slv_mdao.data.materials import (
     DEFAULT_MATERIALS,
     DEFAULT_PROPELLANT,
@@ -45,6 +52,7 @@ from slv_mdao.data.parameters import (
     PARAMETER_RANGES,
     REFERENCE_RANGES,
     SET_ELSEWHERE,
+    SITE_RANGES,
     VARIABLE_RANGES,
 )
 from slv_mdao.data.ranges import Range
@@ -105,7 +113,21 @@ MISSION_DEFAULTS: dict[str, Any] = {
     "flight_path_angle_tolerance": 0.2,
     # orbit mode, optional: O3 eccentricity <= limit
     "max_eccentricity": None,
+    # optional target inclination (deg; needs a [site], model.earth = 'rotating-3d')
+    "inclination": None,
+    # I1 |i - i_target| <= tol (deg); default INCLINATION_TOLERANCE when inclination is set
+    "inclination_tolerance": None,
 }
+#: Default ``[mission] inclination_tolerance`` (deg): the ascent flies open loop in the
+#: plane of the launch azimuth computed before flight (no yaw guidance), which reaches the
+#: target to a few tenths of a degree (docs/trajectory.md); 0.5 deg is then a plane change
+#: of 66 m/s in orbit (2 V sin(di/2) at 7.56 km/s), within what a small satellite's own
+#: propulsion corrects.
+INCLINATION_TOLERANCE = BY_LIMIT["max_inclination_error"].default
+
+#: Earth models of ``[model] earth``: the paper's 2-D flight over a non-rotating Earth, or
+#: the 3-D flight over the rotating Earth from a ``[site]``.
+EARTH_MODELS = ("nonrotating-2d", "rotating-3d")
 #: Numeric ``[mission]`` fields: name -> (units, default or ... if required, lower, upper);
 #: the ranges are those of slv_mdao.data.parameters.MISSION_RANGES.
 MISSION_FIELDS: dict[str, tuple[str | None, Any, float, float]] = {
@@ -136,6 +158,8 @@ MODEL_OPTIONS: dict[str, tuple | None] = {
     "insulation_material": None,  # checked against materials.toml
     "nozzle_material": None,  # checked against materials.toml
     "propellant": None,  # checked against propellants.toml
+    "earth": EARTH_MODELS,
+    "j2": None,
 }
 MODEL_DEFAULTS = {
     "atmosphere": "us1976",
@@ -147,6 +171,8 @@ MODEL_DEFAULTS = {
     "insulation_material": DEFAULT_MATERIALS["insulation"],
     "nozzle_material": DEFAULT_MATERIALS["nozzle"],
     "propellant": DEFAULT_PROPELLANT,
+    "earth": None,  # 'rotating-3d' with a [site], else 'nonrotating-2d' (_parse_site)
+    "j2": False,
 }
 
 
@@ -204,6 +230,11 @@ class Case:
     document: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
     #: overrides applied to the case file, in order (``NAME=VALUE``), for the record
     overrides: tuple[str, ...] = ()
+    #: the launch site of a 3-D flight (empty for the 2-D model): ``latitude``,
+    #: ``longitude`` (deg), ``altitude`` (m), ``launch_azimuth`` (deg, relative to the
+    #: ground, resolved), ``inertial_azimuth`` (deg or None), ``direction``,
+    #: ``azimuth_source`` ('inclination' or 'case file')
+    site: dict[str, Any] = field(default_factory=dict)
 
     def motor_index(self, slot: str, motor_id: int) -> int:
         """0-based index of catalog ``motor_id`` in the ordered candidates of ``slot``."""
@@ -514,6 +545,7 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
             "parameters",
             "optimizer",
             "paper_reference",
+            "site",
         }
     )
     title = top.get("title", "untitled case", (str,), "a string")
@@ -530,6 +562,7 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
     parameters = _parse_parameters(source, top.get("parameters", {}))
     optimizer = _parse_optimizer(source, top.get("optimizer", {}))
     paper = _parse_paper_reference(source, top.get("paper_reference", {}), catalog)
+    site = _parse_site(source, top.get("site", None), mission, model, "site" in data)
     top.finish()
     return Case(
         source=source,
@@ -550,6 +583,7 @@ def parse_case(data: dict, source: str, base_dir: Path | None = None) -> Case:
         limit_sources=limit_sources,
         constraint_names=tuple(c.output for c in active),
         document=document,
+        site=site,
     )
 
 
@@ -568,6 +602,15 @@ def _parse_mission(source: str, table: Any) -> tuple[str, dict[str, float]]:
         rng = MISSION_RANGES[k]
         mission[k] = mission_r.number(k, default, positive=rng.lo > 0.0, rng=rng)
     mission_r.finish()
+    if "inclination_tolerance" in mission and "inclination" not in mission:
+        raise InputError(
+            source,
+            "mission.inclination_tolerance",
+            mission["inclination_tolerance"],
+            "applies with [mission] inclination only",
+        )
+    if "inclination" in mission:
+        mission.setdefault("inclination_tolerance", INCLINATION_TOLERANCE)
     if targets == "paper" and "max_eccentricity" in mission:
         raise InputError(
             source,
@@ -583,6 +626,96 @@ def _parse_mission(source: str, table: Any) -> tuple[str, dict[str, float]]:
             f"puts the perigee limit below 80 km (orbit_altitude {mission['orbit_altitude']:g} m)",
         )
     return targets, mission
+
+
+def _parse_site(
+    source: str, table: Any, mission: dict[str, float], model: dict[str, Any], given: bool
+) -> dict[str, Any]:
+    """``[site]``: the launch site and the launch azimuth of a 3-D flight.
+
+    Sets ``model['earth']`` when the case leaves it out ('rotating-3d' with a site, else
+    the paper's 'nonrotating-2d'). The launch azimuth is ``[site] launch_azimuth`` (deg
+    from north toward east, relative to the ground) or follows from ``[mission]
+    inclination`` (:func:`slv_mdao.data.earth.launch_azimuth`, the circular speed of
+    the target altitude as the injection speed, ``direction`` 'north' or 'south').
+    """
+    if model["earth"] is None:
+        model["earth"] = "rotating-3d" if given else "nonrotating-2d"
+    if model["earth"] == "nonrotating-2d":
+        if given:
+            raise InputError(
+                source, "site", "[site]", "applies with [model] earth = 'rotating-3d' only"
+            )
+        if "inclination" in mission:
+            raise InputError(
+                source,
+                "mission.inclination",
+                mission["inclination"],
+                "needs a [site] and [model] earth = 'rotating-3d'",
+            )
+        if model["j2"]:
+            raise InputError(
+                source, "model.j2", True, "applies with [model] earth = 'rotating-3d' only"
+            )
+        return {}
+    if not given:
+        raise InputError(
+            source, "model.earth", model["earth"], "needs a [site] table (latitude, longitude)"
+        )
+    site_r = _Reader(source, table, "site")
+    site_r.check_known(set(SITE_RANGES) | {"direction"})
+    site: dict[str, Any] = {}
+    for key in ("latitude", "longitude"):
+        site[key] = site_r.number(key, positive=False, rng=SITE_RANGES[key])
+    site["altitude"] = site_r.number("altitude", 0.0, positive=False, rng=SITE_RANGES["altitude"])
+    direction = site_r.get("direction", "north", (str,), "a string")
+    if direction not in LAUNCH_DIRECTIONS:
+        raise InputError(source, "site.direction", direction, f"must be one of {LAUNCH_DIRECTIONS}")
+    site["direction"] = direction
+    site["inertial_azimuth"] = None
+    inc = mission.get("inclination")
+    if inc is not None and not reachable(site["latitude"], inc):
+        raise InputError(
+            source,
+            "mission.inclination",
+            inc,
+            f"cannot be reached directly from latitude {site['latitude']:g} deg (a direct "
+            f"ascent needs |latitude| <= i <= 180 - |latitude|; lower inclinations need a "
+            f"dog-leg or a plane change)",
+        )
+    if "launch_azimuth" in site_r.table:
+        if "direction" in site_r.table:
+            raise InputError(
+                source,
+                "site.direction",
+                direction,
+                "applies when the azimuth follows from [mission] inclination, not with "
+                "site.launch_azimuth",
+            )
+        site["launch_azimuth"] = site_r.number(
+            "launch_azimuth", positive=False, rng=SITE_RANGES["launch_azimuth"]
+        )
+        site["azimuth_source"] = "case file"
+    elif inc is not None:
+        site_r.used.add("launch_azimuth")
+        site["inertial_azimuth"] = inertial_launch_azimuth(site["latitude"], inc, direction)
+        site["launch_azimuth"] = launch_azimuth(
+            site["latitude"],
+            inc,
+            circular_speed(mission["orbit_altitude"]),
+            direction,
+            site["altitude"],
+        )
+        site["azimuth_source"] = "inclination"
+    else:
+        raise InputError(
+            source,
+            "site.launch_azimuth",
+            None,
+            "missing: give [site] launch_azimuth or a [mission] inclination",
+        )
+    site_r.finish()
+    return site
 
 
 def _parse_catalog(source: str, table: Any, base_dir: Path | None, document: dict):
@@ -717,7 +850,10 @@ def _parse_model(source: str, table: Any) -> dict[str, Any]:
     model = {}
     for key, allowed in MODEL_OPTIONS.items():
         default = MODEL_DEFAULTS[key]
-        if allowed is None and isinstance(default, bool):
+        if key == "earth" and key not in model_r.table:
+            model_r.used.add(key)
+            model[key] = None
+        elif allowed is None and isinstance(default, bool):
             model[key] = model_r.get(key, default, (bool,), "true or false")
         else:
             val = model_r.get(key, default, (str,), "a string")
@@ -831,6 +967,7 @@ def _parse_constraints(source: str, table: Any, targets: str, mission: dict[str,
         mission["altitude_tolerance"],
         mission["flight_path_angle_tolerance"],
         mission.get("max_eccentricity"),
+        mission.get("inclination_tolerance"),
     )
     for key in con_r.table:
         if targets not in BY_LIMIT[key].modes:

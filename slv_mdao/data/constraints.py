@@ -18,13 +18,15 @@ Target modes (``[mission] targets``)
     altitude >= target - tolerance, O2 apogee altitude <= target + tolerance and, when the
     mission gives ``max_eccentricity``, O3 eccentricity <= that limit.
 
-C3-C6 and C8-C14 apply in both modes.
+C3-C6 and C8-C14 apply in both modes, and so does I1 (``|i - i_target|`` <= the
+inclination tolerance) when the mission sets a target ``inclination`` (3-D flight over
+the rotating Earth, :mod:`slv_mdao.trajectory.kernel3d`).
 
 Normalized forms (``q`` the quantity, ``L`` the limit, ``R`` the reference quantity)::
 
     ">="        g = (L - q) / L            C1, C2, C12, O1
     "<="        g = q / L - 1              C3-C6, C10, C11, C14, O3
-    "|<=|"      g = (q / L)^2 - 1          C7 (two-sided, smooth)
+    "|<=|"      g = (q / L)^2 - 1          C7, I1 (two-sided, smooth)
     "<=ref"     g = (q - R) / R            C8 (D_2 <= D_1), C9 (m_2 <= m_1)
     "<=L*ref"   g = q / (L R) - 1          C13 (d_e3 <= r D_m3)
     "apogee<="  g = (p - (R_e + L)(1 - e)) / L      O2, q = e, R = p
@@ -323,6 +325,24 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         optional=True,
     ),
     ConstraintSpec(
+        "I1",
+        "i1_inclination",
+        "inclination_error",
+        "deg",
+        "|<=|",
+        "inclination error",
+        "max_inclination_error",
+        "mission",
+        limit_range=(1e-3, 10.0),
+        limit_reason=(
+            "tolerance on |i - i_target|: > 0; a plane change of 10 deg costs 1.3 km/s in "
+            "orbit (2 V sin(di/2)), more than any small satellite carries"
+        ),
+        default=0.5,
+        display=("deg", 1.0),
+        optional=True,
+    ),
+    ConstraintSpec(
         "C8",
         "c08_diameter",
         "stage2_diameter",
@@ -435,6 +455,7 @@ QUANTITY_INFO: dict[str, tuple[float, str | None, str]] = {
     "max_dynamic_pressure": (5e4, "Pa", "largest dynamic pressure in flight"),
     "pitchover_end_mach": (0.6, None, "Mach number at the end of the pitch-over"),
     "final_flight_path_angle": (0.0, "deg", "flight-path angle at insertion"),
+    "inclination_error": (0.0, "deg", "inclination of the injection orbit - target inclination"),
     "stage1_diameter": (1.39, "m", "first-stage motor diameter"),
     "stage2_diameter": (1.39, "m", "second-stage motor diameter"),
     "stage1_motor_mass": (16779.0, "kg", "first-stage motor mass"),
@@ -531,6 +552,7 @@ def mission_limits(
     altitude_tolerance: float,
     flight_path_angle_tolerance: float,
     max_eccentricity: float | None = None,
+    inclination_tolerance: float | None = None,
 ) -> dict[str, float]:
     """The limits that a mission sets in target ``mode`` (``[constraints]`` may override).
 
@@ -546,6 +568,9 @@ def mission_limits(
         ``|gamma_f|`` tolerance of the ``paper`` mode's C7 (deg).
     max_eccentricity : float or None
         Eccentricity limit of the ``orbit`` mode (O3), if any.
+    inclination_tolerance : float or None
+        ``|i - i_target|`` tolerance (I1, deg, both modes) when the mission targets an
+        inclination.
 
     Returns
     -------
@@ -553,17 +578,20 @@ def mission_limits(
         ``[constraints]`` key -> limit, e.g. ``min_final_velocity`` = circular speed.
     """
     if mode == "paper":
-        return {
+        out = {
             "min_final_velocity": circular_speed(orbit_altitude),
             "min_final_altitude": orbit_altitude,
             "max_flight_path_angle": flight_path_angle_tolerance,
         }
-    out = {
-        "min_perigee_altitude": orbit_altitude - altitude_tolerance,
-        "max_apogee_altitude": orbit_altitude + altitude_tolerance,
-    }
-    if max_eccentricity is not None:
-        out["max_eccentricity"] = max_eccentricity
+    else:
+        out = {
+            "min_perigee_altitude": orbit_altitude - altitude_tolerance,
+            "max_apogee_altitude": orbit_altitude + altitude_tolerance,
+        }
+        if max_eccentricity is not None:
+            out["max_eccentricity"] = max_eccentricity
+    if inclination_tolerance is not None:
+        out["max_inclination_error"] = inclination_tolerance
     return out
 
 

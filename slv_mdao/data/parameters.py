@@ -311,6 +311,42 @@ MISSION_RANGES: dict[str, Range] = {
     ),
     "flight_path_angle_tolerance": BY_LIMIT["max_flight_path_angle"].limit_valid,
     "max_eccentricity": BY_LIMIT["max_eccentricity"].limit_valid,
+    "inclination": _r(
+        0.0,
+        180.0,
+        "deg",
+        "inclination of an orbit: 0 (equatorial, prograde) to 180 deg (equatorial, "
+        "retrograde); polar 90, sun-synchronous 96-100",
+    ),
+    "inclination_tolerance": BY_LIMIT["max_inclination_error"].limit_valid,
+}
+
+#: Numeric ``[site]`` fields of a launch site (3-D flight over the rotating Earth): name ->
+#: Range.
+SITE_RANGES: dict[str, Range] = {
+    "latitude": _r(
+        -89.0,
+        89.0,
+        "deg",
+        "geocentric latitude of the pad; the poles are excluded (the longitude rate "
+        "1 / cos(latitude) of the equations of motion is singular there; no site is "
+        "closer than 10 deg)",
+    ),
+    "longitude": _r(-180.0, 360.0, "deg", "longitude of the pad, east positive"),
+    "altitude": _r(
+        -500.0,
+        6000.0,
+        "m",
+        "pad altitude above the model sphere: the Dead Sea shore (-430 m) to the highest "
+        "inhabited plateaus (about 5,000 m)",
+    ),
+    "launch_azimuth": _r(
+        0.0,
+        360.0,
+        "deg",
+        "launch heading relative to the ground, from north toward east: an angle in [0, 360)",
+        hi_open=True,
+    ),
 }
 
 #: Admissible bounds of the continuous design variables: name -> Range (a bound outside

@@ -48,7 +48,17 @@ def design_of(prob: om.Problem, case: Case) -> dict[str, Any]:
 
 
 def orbit_of(prob: om.Problem) -> dict[str, float]:
-    """The two-body orbit at injection (``OrbitComp``), JSON keys with units."""
+    """The two-body orbit at injection (``OrbitComp``), JSON keys with units.
+
+    After a 3-D flight also its plane (``OrbitPlaneComp``): ``inclination_deg`` and
+    ``raan_deg`` (from the Greenwich meridian at lift-off).
+    """
+    plane = {}
+    if hasattr(prob.model, "orbit_plane"):
+        plane = {
+            "inclination_deg": _f(prob, "inclination", "deg"),
+            "raan_deg": _f(prob, "raan", "deg"),
+        }
     return {
         "semi_major_axis_m": _f(prob, "semi_major_axis", "m"),
         "eccentricity": _f(prob, "eccentricity"),
@@ -56,6 +66,23 @@ def orbit_of(prob: om.Problem) -> dict[str, float]:
         "apogee_altitude_m": _f(prob, "apogee_altitude", "m")
         if np.isfinite(prob.get_val("apogee_altitude")).all()
         else float("inf"),
+        **plane,
+    }
+
+
+def _trajectory_3d(prob: om.Problem, case: Case) -> dict[str, Any]:
+    """The 3-D flight's extra results: site, azimuth, relative speed, final position."""
+    if case.model["earth"] != "rotating-3d":
+        return {}
+    f = lambda n, u=None: _f(prob, n, u)  # noqa: E731
+    return {
+        "earth": case.model["earth"],
+        "site": dict(case.site),
+        "final_relative_velocity_m_s": f("final_relative_velocity", "m/s"),
+        "final_relative_flight_path_angle_deg": f("final_relative_flight_path_angle", "deg"),
+        "final_latitude_deg": f("final_latitude", "deg"),
+        "final_longitude_deg": f("final_longitude", "deg"),
+        "liftoff_inertial_velocity_m_s": f("liftoff_inertial_velocity", "m/s"),
     }
 
 
@@ -131,6 +158,7 @@ def results_of(prob: om.Problem, case: Case) -> dict[str, Any]:
             "stage3_thrust_to_weight": f("stage3_thrust_to_weight"),
             "final_mass_kg": f("final_mass", "kg"),
             "status": int(f("status")),
+            **_trajectory_3d(prob, case),
         },
         "orbit": orbit_of(prob),
         "limits": limits_of(case),

@@ -134,3 +134,40 @@ def injection_orbit_derivatives(
     ):
         out.update({(name, k): val for k, val in grad.items()})
     return out
+
+
+def orbit_plane(latitude_deg, inertial_azimuth_deg, inertial_longitude_deg) -> dict:
+    """Inclination and right ascension of the ascending node through a point of the orbit.
+
+    Napier's rules on the right spherical triangle (node, vehicle, foot of its meridian on
+    the equator): ``cos(i) = cos(phi) sin(beta)`` and ``tan(dl) = sin(phi) tan(beta)``,
+    with ``phi`` the latitude, ``beta`` the azimuth of the inertial velocity (from north
+    toward east) and ``dl`` the longitude from the ascending node to the vehicle, so that
+    ``RAAN = lambda_I - dl`` (Curtis, *Orbital Mechanics for Engineering Students*, 3rd ed.,
+    ground tracks and orbital elements; Vallado, *Fundamentals of Astrodynamics and
+    Applications*, 4th ed., RV2COE gives the same from the state vectors, checked in
+    ``tests/trajectory/test_orbit3d.py``). ``dl = atan2(sin(phi) sin(beta), cos(beta))``
+    picks the quadrant. The RAAN is measured from the inertial x axis of the 3-D kernel
+    (the Greenwich meridian at lift-off; add the sidereal angle of the launch epoch for the
+    RAAN from the vernal equinox) and lies in [0, 360) deg. Complex-step safe.
+
+    Parameters
+    ----------
+    latitude_deg, inertial_azimuth_deg, inertial_longitude_deg : array_like
+        Geocentric latitude, inertial-velocity azimuth and inertial longitude (deg).
+
+    Returns
+    -------
+    dict
+        ``inclination`` and ``raan`` (deg).
+    """
+    deg = np.pi / 180.0
+    phi = np.asarray(latitude_deg) * deg
+    beta = np.asarray(inertial_azimuth_deg) * deg
+    ci = np.cos(phi) * np.sin(beta)
+    si = np.sqrt(1.0 - ci * ci) if np.iscomplexobj(ci) else np.sqrt(np.maximum(1.0 - ci * ci, 0.0))
+    inc = np.arctan2(si, ci) / deg
+    dl = np.arctan2(np.sin(phi) * np.sin(beta), np.cos(beta)) / deg
+    raan = np.asarray(inertial_longitude_deg) - dl
+    raan = raan - 360.0 * np.floor(np.real(raan) / 360.0)
+    return {"inclination": inc, "raan": raan}

@@ -1,4 +1,7 @@
-"""``OrbitComp``: the two-body orbit reached at injection (semi-major axis, e, perigee, apogee).
+"""The orbit at injection: ``OrbitComp`` (elements) and ``OrbitPlaneComp`` (plane, 3-D).
+
+``OrbitComp``: semi-major axis, e, perigee, apogee; ``OrbitPlaneComp``: inclination and
+RAAN after a 3-D flight.
 
 Equations, assumptions and sources: :mod:`slv_mdao.trajectory.orbit` and
 ``docs/trajectory.md`` (section "Orbit at injection").
@@ -6,8 +9,8 @@ Equations, assumptions and sources: :mod:`slv_mdao.trajectory.orbit` and
 
 from __future__ import annotations
 
-from slv_mdao.function_comp import FunctionComp
-from slv_mdao.trajectory.orbit import injection_orbit, injection_orbit_derivatives
+from slv_mdao.function_comp import CheckedComponent, FunctionComp
+from slv_mdao.trajectory.orbit import injection_orbit, injection_orbit_derivatives, orbit_plane
 
 
 def _orbit(final_altitude, final_velocity, final_flight_path_angle):
@@ -42,3 +45,59 @@ class OrbitComp(FunctionComp):
     }
     function = staticmethod(_orbit)
     derivatives = staticmethod(injection_orbit_derivatives)
+
+
+class OrbitPlaneComp(CheckedComponent):
+    """Plane of the injection orbit of a 3-D flight: inclination, RAAN and inclination error.
+
+    ``cos(i) = cos(phi_f) sin(beta_f)``, ``RAAN = lambda_I - atan2(sin(phi_f) sin(beta_f),
+    cos(beta_f))`` (:func:`~slv_mdao.trajectory.orbit.orbit_plane`) from the final
+    latitude, inertial azimuth and inertial longitude of
+    :mod:`~slv_mdao.trajectory.kernel3d`; ``inclination_error = i - target_inclination``
+    (the quantity of constraint I1). Partials by complex step.
+
+    Options
+    -------
+    target_inclination : float
+        Target inclination (deg; the mission's, 0 when it sets none).
+    """
+
+    def initialize(self) -> None:
+        """Declare the target inclination."""
+        self.options.declare("target_inclination", default=0.0, types=float, desc="deg")
+
+    def setup(self) -> None:
+        """Inputs: the final state's plane angles; outputs: i, RAAN, i - i_target."""
+        self.add_input("final_latitude", val=0.0, units="deg", desc="latitude at injection")
+        self.add_input(
+            "final_inertial_azimuth", val=90.0, units="deg", desc="inertial heading at injection"
+        )
+        self.add_input(
+            "final_inertial_longitude", val=0.0, units="deg", desc="inertial longitude at injection"
+        )
+        self.add_output("inclination", val=0.0, units="deg", desc="inclination of the orbit")
+        self.add_output("raan", val=0.0, units="deg", desc="right ascension of the ascending node")
+        self.add_output(
+            "inclination_error", val=0.0, units="deg", desc="inclination - target inclination"
+        )
+        self.declare_partials(
+            ["inclination", "inclination_error"],
+            ["final_latitude", "final_inertial_azimuth"],
+            method="cs",
+        )
+        self.declare_partials(
+            "raan",
+            ["final_latitude", "final_inertial_azimuth", "final_inertial_longitude"],
+            method="cs",
+        )
+
+    def compute(self, inputs, outputs) -> None:
+        """Evaluate :func:`~slv_mdao.trajectory.orbit.orbit_plane`."""
+        res = orbit_plane(
+            inputs["final_latitude"],
+            inputs["final_inertial_azimuth"],
+            inputs["final_inertial_longitude"],
+        )
+        outputs["inclination"] = res["inclination"]
+        outputs["raan"] = res["raan"]
+        outputs["inclination_error"] = res["inclination"] - self.options["target_inclination"]

@@ -28,6 +28,11 @@ from slv_mdao.trajectory.kernel import (
     simulate,
     write_timeseries_csv,
 )
+from slv_mdao.trajectory.kernel3d import simulate3d
+
+#: Earth models: the paper's 2-D flight (:mod:`~slv_mdao.trajectory.kernel`) or the 3-D
+#: flight over the rotating Earth (:mod:`~slv_mdao.trajectory.kernel3d`).
+EARTH_MODELS = ("nonrotating-2d", "rotating-3d")
 
 __all__ = ["TrajectoryComp", "simulate", "write_timeseries_csv"]
 
@@ -48,6 +53,21 @@ _OUTPUTS: dict[str, tuple[str | None, str]] = {
     "status": (None, "kernel status bit field (0 ok), as a float"),
 }
 
+#: Outputs of the 3-D flight only (``earth='rotating-3d'``).
+_OUTPUTS_3D: dict[str, tuple[str | None, str]] = {
+    "final_relative_velocity": ("m/s", "speed relative to the rotating Earth at the end"),
+    "final_relative_flight_path_angle": ("deg", "flight-path angle of the relative velocity"),
+    "final_latitude": ("deg", "geocentric latitude at the end"),
+    "final_longitude": ("deg", "longitude (Earth-fixed) at the end"),
+    "final_azimuth": ("deg", "heading of the relative velocity at the end (from north)"),
+    "final_inertial_azimuth": ("deg", "heading of the inertial velocity at the end"),
+    "final_inertial_longitude": (
+        "deg",
+        "longitude in the inertial frame that is the Earth-fixed one at lift-off",
+    ),
+    "liftoff_inertial_velocity": ("m/s", "inertial speed on the pad, omega r cos(latitude)"),
+}
+
 
 #: Options of the flight: the aerodynamic grids and the model choices (structure, not
 #: physical numbers); TrajectoryGroup declares the same and passes them on.
@@ -60,6 +80,9 @@ FLIGHT_OPTIONS = (
     "kick_steering",
     "fairing_jettison",
     "steps",
+    "earth",
+    "site",
+    "j2",
 )
 
 
@@ -95,6 +118,18 @@ def declare_flight_options(options) -> None:
         desc="event of the fairing jettison",
     )
     options.declare("steps", default=DEFAULT_STEPS, desc="RK4 steps per phase (7 integers)")
+    options.declare(
+        "earth", default="nonrotating-2d", values=EARTH_MODELS, desc="Earth model of the flight"
+    )
+    options.declare(
+        "site",
+        default=None,
+        allow_none=True,
+        types=dict,
+        desc="launch site of the 3-D flight: latitude, longitude (deg), altitude (m), "
+        "launch_azimuth (deg from north, relative to the ground)",
+    )
+    options.declare("j2", default=False, types=bool, desc="J2 gravity term (3-D flight)")
 
 
 class TrajectoryComp(om.ExplicitComponent):
@@ -126,6 +161,12 @@ class TrajectoryComp(om.ExplicitComponent):
     kick_steering : 'level' (alpha such that gamma_dot = 0) | 'zero_alpha'.
     fairing_jettison : 'stage1_separation' | 'stage2_separation' | 'stage3_ignition'.
     steps : RK4 steps for each of the 7 phases.
+    earth : 'nonrotating-2d' (the paper's model) | 'rotating-3d' (3-DOF over the rotating
+        Earth, :mod:`~slv_mdao.trajectory.kernel3d`; ``final_velocity`` and
+        ``final_flight_path_angle`` are then inertial, and the outputs of
+        ``_OUTPUTS_3D`` are added).
+    site : dict, the launch site of the 3-D flight.
+    j2 : J2 gravity term of the 3-D flight.
     """
 
     def initialize(self) -> None:
@@ -163,15 +204,41 @@ class TrajectoryComp(om.ExplicitComponent):
             units="m**2",
             desc="aerodynamic reference area per configuration",
         )
-        for name, (units, desc) in _OUTPUTS.items():
+        if self.options["earth"] == "rotating-3d" and not self.options["site"]:
+            raise ValueError("earth='rotating-3d' needs a site")
+        for name, (units, desc) in self._output_table().items():
             self.add_output(name, val=0.0, units=units, desc=desc)
         # nothing declared, so nothing for check_partials to check
         exclude_from_check_partials(self)
+
+    def _output_table(self) -> dict[str, tuple[str | None, str]]:
+        if self.options["earth"] == "rotating-3d":
+            return {**_OUTPUTS, **_OUTPUTS_3D}
+        return _OUTPUTS
 
     def _simulate(self, inputs: Any, record: bool):
         opt = self.options
         names = list(SCALAR_INPUTS) + ["CD", "CL", "reference_area"]
         values = {k: inputs[k] for k in names if not isinstance(inputs, Mapping) or k in inputs}
+        if opt["earth"] == "rotating-3d":
+            site = opt["site"]
+            return simulate3d(
+                values,
+                latitude=site["latitude"],
+                longitude=site["longitude"],
+                site_altitude=site.get("altitude", 0.0),
+                azimuth=site["launch_azimuth"],
+                j2=opt["j2"],
+                mach=opt["mach"],
+                alpha_deg=opt["alpha_deg"],
+                atmosphere=opt["atmosphere"],
+                gravity=opt["gravity"],
+                aerodynamics=opt["aerodynamics"],
+                kick_steering=opt["kick_steering"],
+                fairing_jettison=opt["fairing_jettison"],
+                steps=opt["steps"],
+                record=record,
+            )
         return simulate(
             values,
             mach=opt["mach"],
@@ -189,7 +256,7 @@ class TrajectoryComp(om.ExplicitComponent):
         """Fly the trajectory and write the summary outputs."""
         self.flights += 1
         res, _ = self._simulate(inputs, record=False)
-        for name in _OUTPUTS:
+        for name in self._output_table():
             outputs[name] = res[name]
 
     def timeseries(self, inputs: Any) -> dict[str, np.ndarray]:

@@ -1,0 +1,847 @@
+r"""Compiled 3-DOF ascent over a rotating spherical Earth (no OpenMDAO).
+
+State (Earth-fixed, rotating frame; velocity *relative* to the rotating Earth): speed
+``V``, flight-path angle ``gamma`` above the local horizontal, altitude ``h`` (radius
+``r = R_e + h``), the along-track range angle ``sigma``, mass ``m``, geocentric latitude
+``phi``, longitude ``lambda`` (east positive) and heading ``A`` (azimuth of the horizontal
+velocity, from north toward east). Equations of motion of a point mass over a spherical
+Earth rotating at the constant rate ``omega`` about its polar axis, written in the rotating
+frame (Vinh, Busemann & Culp, *Hypersonic and Planetary Entry Flight Mechanics*, 1980,
+Eqs. 2.61-2.66 with their heading ``psi`` from east turned into the azimuth
+``A = 90 deg - psi``; the same in Tewari, *Atmospheric and Space Flight Dynamics*, 2007,
+Ch. 12)::
+
+    dh/dt     = V sin(gamma)
+    dphi/dt   = V cos(gamma) cos(A) / r
+    dlam/dt   = V cos(gamma) sin(A) / (r cos(phi))
+    dsigma/dt = V cos(gamma) / r
+    dV/dt     = (T cos(alpha) - D) / m + g_T
+                + omega^2 r cos(phi) (sin(gamma) cos(phi) - cos(gamma) sin(phi) cos(A))
+    dgamma/dt = (T sin(alpha) + L) / (m V) + g_N / V + V cos(gamma) / r
+                + 2 omega cos(phi) sin(A)
+                + omega^2 r cos(phi) (cos(gamma) cos(phi) + sin(gamma) sin(phi) cos(A)) / V
+    dA/dt     = g_L / (V cos(gamma)) + V cos(gamma) sin(A) tan(phi) / r
+                - 2 omega (tan(gamma) cos(phi) cos(A) - sin(phi))
+                + omega^2 r sin(phi) cos(phi) sin(A) / (V cos(gamma))
+    dm/dt     = -mdot
+
+The ``2 omega`` terms are the Coriolis acceleration ``-2 omega x V``, the ``omega^2`` terms
+the centripetal (transport) acceleration ``-omega x (omega x r)``; both are kept (no
+small-``omega`` approximation). ``g_T``, ``g_N``, ``g_L`` are the components of gravity
+along the velocity, normal to it in the vertical plane and lateral: inverse square
+``mu / r^2`` radially (or constant ``g0``, or none, as the 2-D kernel), plus, with ``J2``,
+the zonal term of the potential ``-mu/r [1 - J2 (a_e/r)^2 P2(sin phi)]``: radial
+``mu/r^2 [1 - 3/2 J2 (a_e/r)^2 (3 sin^2 phi - 1)]`` inward and ``-3 mu J2 a_e^2 sin(phi)
+cos(phi) / r^4`` northward (Vallado, *Fundamentals of Astrodynamics and Applications*,
+4th ed., Sec. 8.6; ``a_e`` the WGS 84 equatorial radius the EGM2008 ``J2`` is referred to).
+
+Aerodynamics act on the air-relative velocity; the atmosphere rotates with the Earth, so
+that is ``V`` itself (no wind): ``q = rho V^2 / 2``, ``Mach = V / a``; lift lies in the
+vertical plane of the velocity (no bank). The pitch plane is the launch azimuth's plane:
+the plane through the Earth's centre, the site and the launch azimuth at lift-off, fixed
+in inertial space (as the pitch axis of a launcher's attitude reference). The thrust is
+the velocity turned by ``alpha`` in its vertical plane (the 2-D law), projected on that
+plane (:func:`thrust_components`); its components along, normal to and across the
+velocity enter the equations above (``T cos(alpha)`` and ``T sin(alpha)`` when the
+velocity lies in the plane). Phases, pitch program, kick laws, staging, propulsion, status bits and
+penalties are those of :mod:`slv_mdao.trajectory.kernel` (the same helpers, step counts
+and output vector), with two 3-D rules:
+
+* During the vertical rise (phase 0) ``gamma = 90 deg`` and ``A`` = the launch azimuth are
+  held (the launcher leaves the pad vertically in the Earth-fixed frame).
+* During the pitch-over (phase 1) the heading is held at the launch azimuth: the heading
+  equation is singular at ``gamma = 90 deg`` (``tan(gamma)``, ``1/cos(gamma)``) and a
+  real pitch-over is flown in the launch plane by the attitude control; the lateral
+  acceleration this implies is that of the Coriolis and centripetal terms, below
+  ``2 omega V`` (< 0.1 m/s^2 at the end of a pitch-over at 300 m/s). From stage-1's
+  gravity turn on, the heading is free.
+
+The 'level' kick holds the relative flight-path angle (``dgamma/dt = 0`` with every term
+above). The lift-off state is the site: ``h = h_site``, ``V = 0``, inertial speed
+``omega r cos(phi)`` eastward. With ``omega = 0``, ``phi = 0`` and ``A = 90 deg`` the
+equations are the 2-D kernel's (``sigma`` is its range angle).
+
+Outputs: the 2-D kernel's :data:`~slv_mdao.trajectory.kernel.OUTPUT_NAMES`, with
+``final_velocity`` and ``final_flight_path_angle`` the *inertial* speed and flight-path
+angle (what the orbit needs; they equal the relative ones when ``omega = 0``), then
+:data:`EXTRA_OUTPUT_NAMES`. The inertial velocity is ``V + omega x r``: in local
+(up, east, north) components ``(V sin(gamma), V cos(gamma) sin(A) + omega r cos(phi),
+V cos(gamma) cos(A))``. The inertial longitude is ``lambda + omega t`` (the inertial frame
+coincides with the Earth-fixed frame at lift-off).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numba
+import numpy as np
+
+from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
+from slv_mdao.data.earth import G0, J2_EARTH, MU_EARTH, OMEGA_EARTH, R_EARTH, R_EQUATOR
+from slv_mdao.trajectory.atmosphere import MODEL_CODES, properties
+from slv_mdao.trajectory.kernel import (
+    DEFAULT_STEPS,
+    FAIRING_CODES,
+    GRAVITY_CODES,
+    H_DIVERGED,
+    KICK_CODES,
+    OUTPUT_NAMES,
+    PENALTY,
+    SCALAR_INPUTS,
+    ST_DIVERGED,
+    ST_GROUND,
+    ST_LIFTOFF,
+    ST_MASS,
+    ST_NAN,
+    ST_STALL,
+    ST_TIMING,
+    TIMESERIES_NAMES,
+    V_DIVERGED,
+    _bilinear,
+    _check_choice,
+    _gravity,
+    _locate,
+)
+from slv_mdao.trajectory.pitch_program import pitch_program
+
+#: Outputs after the 2-D kernel's 13 (angles in degrees, speeds m/s).
+EXTRA_OUTPUT_NAMES = (
+    "final_relative_velocity",
+    "final_relative_flight_path_angle",
+    "final_latitude",
+    "final_longitude",
+    "final_azimuth",
+    "final_inertial_azimuth",
+    "final_inertial_longitude",
+    "liftoff_inertial_velocity",
+)
+OUTPUT_NAMES_3D = OUTPUT_NAMES + EXTRA_OUTPUT_NAMES
+
+#: Columns of the recorded time series: the 2-D kernel's, then these.
+EXTRA_TIMESERIES_NAMES = (
+    "latitude",
+    "longitude",
+    "azimuth",
+    "inertial_velocity",
+    "inertial_flight_path_angle",
+    "inertial_azimuth",
+)
+TIMESERIES_NAMES_3D = TIMESERIES_NAMES + EXTRA_TIMESERIES_NAMES
+
+#: Number of state variables: V, gamma, h, sigma, m, phi, lambda, A.
+NSTATE = 8
+_NOUT = len(OUTPUT_NAMES_3D)
+_NTS = len(TIMESERIES_NAMES_3D)
+_NOPLANE = np.zeros(3)
+
+
+@numba.njit(cache=True)
+def gravity_components(r: float, lat: float, model: int, j2: bool) -> tuple[float, float]:
+    """Inward radial and northward gravity accelerations (m/s^2) at radius ``r``, latitude.
+
+    ``model`` is a code of :data:`~slv_mdao.trajectory.kernel.GRAVITY_CODES`; the ``J2``
+    terms are added to the inverse-square model only.
+    """
+    g_r = _gravity(r, model)
+    g_n = 0.0
+    if j2 and model == 0:
+        s = np.sin(lat)
+        k = J2_EARTH * (R_EQUATOR / r) ** 2
+        g_r *= 1.0 - 1.5 * k * (3.0 * s * s - 1.0)
+        g_n = -3.0 * MU_EARTH / (r * r) * k * s * np.cos(lat)
+    return g_r, g_n
+
+
+@numba.njit(cache=True)
+def equations_of_motion(
+    x: np.ndarray,
+    thrust: float,
+    drag: float,
+    lift: float,
+    alpha: float,
+    mdot: float,
+    omega: float,
+    grav_model: int,
+    j2: bool,
+    hold_gamma: bool,
+    hold_heading: bool,
+    plane: np.ndarray,
+    t: float,
+    deriv: np.ndarray,
+) -> None:
+    """State derivatives (module docstring) for given forces; writes ``deriv`` (8).
+
+    ``x`` = (V, gamma, h, sigma, m, phi, lambda, A), SI and radians; forces in N,
+    ``alpha`` in rad. The thrust direction is the velocity turned by ``alpha`` in its
+    vertical plane, projected on the pitch plane of inertial unit normal ``plane``
+    (:func:`plane_normal_local`; zeros: no projection) at time ``t``.
+    Denominators use ``max(V, 1 m/s)`` and ``|cos(gamma)| >= 1e-9``.
+    """
+    v = x[0]
+    gam = x[1]
+    m = max(x[4], 1e-6)
+    lat = x[5]
+    az = x[7]
+    r = max(R_EARTH + x[2], 0.5 * R_EARTH)
+    veff = max(v, 1.0)
+    cg = np.cos(gam)
+    sg = np.sin(gam)
+    cl = np.cos(lat)
+    sl = np.sin(lat)
+    ca = np.cos(az)
+    sa = np.sin(az)
+    g_r, g_n = gravity_components(r, lat, grav_model, j2)
+    w2r = omega * omega * r * cl
+    t_t, t_n, t_l = thrust, 0.0, 0.0
+    if thrust != 0.0:
+        nu, ne, nn = plane_normal_local(x, t, omega, plane)
+        t_t, t_n, t_l = thrust_components(thrust, alpha, gam, az, nu, ne, nn)
+    deriv[0] = (t_t - drag) / m - g_r * sg + g_n * cg * ca + w2r * (sg * cl - cg * sl * ca)
+    if hold_gamma:
+        deriv[1] = 0.0
+    else:
+        deriv[1] = (
+            (t_n + lift) / (m * veff)
+            - (g_r * cg + g_n * sg * ca) / veff
+            + v * cg / r
+            + 2.0 * omega * cl * sa
+            + w2r * (cg * cl + sg * sl * ca) / veff
+        )
+    deriv[2] = v * sg
+    deriv[3] = v * cg / r
+    deriv[4] = -mdot
+    deriv[5] = v * cg * ca / r
+    deriv[6] = v * cg * sa / (r * cl)
+    if hold_heading:
+        deriv[7] = 0.0
+    else:
+        cge = cg if abs(cg) > 1e-9 else (1e-9 if cg >= 0.0 else -1e-9)
+        deriv[7] = (
+            (t_l / m - g_n * sa) / (veff * cge)
+            + v * cg * sa * sl / (cl * r)
+            - 2.0 * omega * (sg / cge * cl * ca - sl)
+            + w2r * sl * sa / (veff * cge)
+        )
+
+
+@numba.njit(cache=True)
+def plane_normal_local(x: np.ndarray, t: float, omega: float, plane: np.ndarray):
+    """Local (up, east, north) unit normal of the pitch plane at state ``x``, time ``t``.
+
+    ``plane`` is the inertial unit normal of the fixed pitch plane (zeros: none, the
+    result is zeros); the vehicle's inertial longitude is ``lambda + omega t``.
+    """
+    lat = x[5]
+    clat = np.cos(lat)
+    slat = np.sin(lat)
+    if plane[0] == 0.0 and plane[1] == 0.0 and plane[2] == 0.0:
+        return 0.0, 0.0, 0.0
+    lon_i = x[6] + omega * t
+    clon = np.cos(lon_i)
+    slon = np.sin(lon_i)
+    nu = clat * clon * plane[0] + clat * slon * plane[1] + slat * plane[2]
+    ne = -slon * plane[0] + clon * plane[1]
+    nn = -slat * clon * plane[0] - slat * slon * plane[1] + clat * plane[2]
+    return nu, ne, nn
+
+
+@numba.njit(cache=True)
+def thrust_components(
+    thrust: float, alpha: float, gam: float, az: float, nu: float, ne: float, nn: float
+) -> tuple[float, float, float]:
+    """Thrust along the velocity, normal to it (vertical plane, up) and lateral (toward +A).
+
+    The commanded direction ``d = cos(alpha) v + sin(alpha) n_gamma`` (``v`` the unit
+    relative velocity, ``n_gamma`` its upward normal in the vertical plane) is projected on
+    the pitch plane of local unit normal ``(nu, ne, nn)`` (up, east, north) and
+    renormalized. A zero normal (or a command normal to the plane) leaves ``d`` as it is:
+    ``(T cos(alpha), T sin(alpha), 0)``.
+    """
+    ca = np.cos(alpha)
+    sal = np.sin(alpha)
+    if nu == 0.0 and ne == 0.0 and nn == 0.0:
+        return thrust * ca, thrust * sal, 0.0
+    cg = np.cos(gam)
+    sg = np.sin(gam)
+    cz = np.cos(az)
+    sz = np.sin(az)
+    du = ca * sg + sal * cg
+    de = (ca * cg - sal * sg) * sz
+    dn = (ca * cg - sal * sg) * cz
+    dot = du * nu + de * ne + dn * nn
+    pu = du - dot * nu
+    pe = de - dot * ne
+    pn = dn - dot * nn
+    norm = np.sqrt(pu * pu + pe * pe + pn * pn)
+    if not norm > 1e-9:
+        return thrust * ca, thrust * sal, 0.0
+    pu /= norm
+    pe /= norm
+    pn /= norm
+    along = pu * sg + (pe * sz + pn * cz) * cg
+    normal = pu * cg - (pe * sz + pn * cz) * sg
+    lateral = pe * cz - pn * sz
+    return thrust * along, thrust * normal, thrust * lateral
+
+
+def pitch_plane_normal(latitude: float, longitude: float, azimuth: float) -> np.ndarray:
+    """Inertial unit normal of the plane through the Earth's centre, the site and ``azimuth``.
+
+    The inertial frame is the Earth-fixed frame at lift-off (x through longitude 0 on the
+    equator, z the polar axis). Angles in radians; the normal is ``r_site x u`` with ``u``
+    the horizontal unit vector of the azimuth at the site.
+    """
+    cl, sl = np.cos(latitude), np.sin(latitude)
+    co, so = np.cos(longitude), np.sin(longitude)
+    up = np.array([cl * co, cl * so, sl])
+    east = np.array([-so, co, 0.0])
+    north = np.array([-sl * co, -sl * so, cl])
+    u = np.sin(azimuth) * east + np.cos(azimuth) * north
+    n = np.cross(up, u)
+    return n / np.linalg.norm(n)
+
+
+@numba.njit(cache=True)
+def inertial_velocity(x: np.ndarray, omega: float) -> tuple[float, float, float]:
+    """Inertial speed (m/s), flight-path angle and azimuth (rad) of state ``x``.
+
+    ``V_I = V + omega x r``: local (up, east, north) components
+    ``(V sin(gamma), V cos(gamma) sin(A) + omega r cos(phi), V cos(gamma) cos(A))``.
+    """
+    r = R_EARTH + x[2]
+    vu = x[0] * np.sin(x[1])
+    vh = x[0] * np.cos(x[1])
+    ve = vh * np.sin(x[7]) + omega * r * np.cos(x[5])
+    vn = vh * np.cos(x[7])
+    vi = np.sqrt(vu * vu + ve * ve + vn * vn)
+    horiz = np.sqrt(ve * ve + vn * vn)
+    return vi, np.arctan2(vu, horiz), np.arctan2(ve, vn)
+
+
+@numba.njit(cache=True)
+def _forces(
+    t,
+    x,
+    thrust_vac,
+    exit_area,
+    alpha_mode,
+    config,
+    power,
+    t_v,
+    t_m,
+    alpha_max,
+    a_m,
+    mach_grid,
+    alpha_grid,
+    cd,
+    cl,
+    sref,
+    atm_model,
+    grav_model,
+    j2,
+    omega,
+    aero_on,
+):
+    """Angle of attack and forces at one instant (the 2-D kernel's laws, 3-D 'level' kick).
+
+    Returns (alpha, mach, rho, q, thrust, drag, lift).
+    """
+    v = x[0]
+    m = max(x[4], 1e-6)
+    rho, p_a, _tk, a_snd = properties(x[2], atm_model)
+    mach = abs(v) / a_snd
+    q = 0.5 * rho * v * v
+    thrust = 0.0
+    if power == 1:
+        thrust = max(thrust_vac - p_a * exit_area, 0.0)
+    im, wm = _locate(mach_grid, mach)
+    qs = q * sref[config] if aero_on else 0.0
+    if alpha_mode == 1:
+        alpha = pitch_program(t, t_v, t_m, alpha_max, a_m)
+    elif alpha_mode == 2:
+        alpha = 0.0
+        if thrust > 0.0:
+            # T sin(alpha) + L = need makes dgamma/dt = 0 (every other term of the equation)
+            r = max(R_EARTH + x[2], 0.5 * R_EARTH)
+            veff = max(v, 1.0)
+            gam = x[1]
+            lat = x[5]
+            cg = np.cos(gam)
+            sg = np.sin(gam)
+            clat = np.cos(lat)
+            ca = np.cos(x[7])
+            g_r, g_n = gravity_components(r, lat, grav_model, j2)
+            free = (
+                -(g_r * cg + g_n * sg * ca) / veff
+                + v * cg / r
+                + 2.0 * omega * clat * np.sin(x[7])
+                + omega * omega * r * clat * (cg * clat + sg * np.sin(lat) * ca) / veff
+            )
+            need = -m * veff * free
+            for _ in range(3):
+                ja, wa = _locate(alpha_grid, alpha)
+                lift = qs * _bilinear(cl[config], im, wm, ja, wa)
+                s = (need - lift) / thrust
+                s = min(max(s, -1.0), 1.0)
+                alpha = np.arcsin(s)
+    else:
+        alpha = 0.0
+    ja, wa = _locate(alpha_grid, alpha)
+    lift = qs * _bilinear(cl[config], im, wm, ja, wa)
+    drag = qs * _bilinear(cd[config, power], im, wm, ja, wa)
+    return alpha, mach, rho, q, thrust, drag, lift
+
+
+@numba.njit(cache=True)
+def coast(
+    x0: np.ndarray, duration: float, n: int, omega: float, grav_model: int, j2: bool
+) -> np.ndarray:
+    """RK4 coast without thrust or aerodynamic forces (for the physics checks).
+
+    Returns the ``(n + 1, 8)`` states, row 0 the initial state ``x0`` (module docstring
+    order; heading free).
+    """
+    out = np.empty((n + 1, NSTATE))
+    x = x0.copy()
+    out[0] = x
+    dt = duration / n
+    K = np.empty((4, NSTATE))
+    xs = np.empty(NSTATE)
+    for k in range(n):
+        for stage in range(4):
+            c = 0.0 if stage == 0 else (1.0 if stage == 3 else 0.5)
+            for j in range(NSTATE):
+                xs[j] = x[j] + c * dt * K[stage - 1, j] if stage > 0 else x[j]
+            equations_of_motion(
+                xs, 0.0, 0.0, 0.0, 0.0, 0.0, omega, grav_model, j2, False, False, _NOPLANE,
+                0.0, K[stage],
+            )  # fmt: skip
+        for j in range(NSTATE):
+            x[j] += dt / 6.0 * (K[0, j] + 2.0 * K[1, j] + 2.0 * K[2, j] + K[3, j])
+        out[k + 1] = x
+    return out
+
+
+@numba.njit(cache=True)
+def phase_plan(burn: np.ndarray, prop: np.ndarray, gross: np.ndarray, t_v, t_m, t_c1, t_c2, a_m):
+    """Clipped timing and per-stage mass flow of the seven phases (the 2-D kernel's rules).
+
+    Returns (durations (7), tb (3), mdot (3), inert (3), t_v, t_m, status bits).
+    """
+    status = 0
+    tb = np.empty(3)
+    mdot = np.empty(3)
+    inert = np.empty(3)
+    for i in range(3):
+        tb[i] = burn[i]
+        if not tb[i] > 1e-3:
+            tb[i] = 1e-3
+            status |= ST_TIMING
+        mdot[i] = prop[i] / tb[i]
+        inert[i] = gross[i] - prop[i]
+        if inert[i] < 0.0 or prop[i] < 0.0:
+            status |= ST_MASS
+    tv = t_v
+    tm = t_m
+    if not tv >= 0.0:
+        tv = 0.0
+        status |= ST_TIMING
+    if tv > tb[0]:
+        tv = tb[0]
+        status |= ST_TIMING
+    if not tm >= tv:
+        tm = tv
+        status |= ST_TIMING
+    if tm > tb[0] * (1.0 + 1e-12):
+        status |= ST_TIMING
+    tm = min(tm, tb[0])
+    c1 = t_c1
+    c2 = t_c2
+    if not c1 >= 0.0:
+        c1 = 0.0
+        status |= ST_TIMING
+    if not c2 >= 0.0:
+        c2 = 0.0
+        status |= ST_TIMING
+    if not a_m > 0.0:
+        status |= ST_TIMING
+    durations = np.array([tv, tm - tv, tb[0] - tm, c1, tb[1], c2, tb[2]])
+    return durations, tb, mdot, inert, tv, tm, status
+
+
+@numba.njit(cache=True)
+def simulate_kernel3d(
+    gross: np.ndarray,
+    prop: np.ndarray,
+    thrust_vac: np.ndarray,
+    burn: np.ndarray,
+    exit_area: np.ndarray,
+    upper_mass: float,
+    fairing_mass: float,
+    t_v: float,
+    t_m: float,
+    t_c1: float,
+    t_c2: float,
+    alpha_max: float,
+    a_m: float,
+    mach_grid: np.ndarray,
+    alpha_grid: np.ndarray,
+    cd: np.ndarray,
+    cl: np.ndarray,
+    sref: np.ndarray,
+    atm_model: int,
+    grav_model: int,
+    aero_on: bool,
+    kick_mode: int,
+    fairing_event: int,
+    steps: np.ndarray,
+    record: bool,
+    latitude: float,
+    longitude: float,
+    site_altitude: float,
+    azimuth: float,
+    omega: float,
+    j2: bool,
+    plane: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fly the seven phases over the rotating Earth; outputs and, optionally, the time series.
+
+    Parameters
+    ----------
+    gross, prop, thrust_vac, burn, exit_area, upper_mass, fairing_mass, t_v, t_m, t_c1, t_c2,
+    alpha_max, a_m, mach_grid, alpha_grid, cd, cl, sref, atm_model, grav_model, aero_on,
+    kick_mode, fairing_event, steps, record
+        As :func:`slv_mdao.trajectory.kernel.simulate_kernel`.
+    latitude, longitude : float
+        Geocentric latitude and longitude of the launch site (rad).
+    site_altitude : float
+        Altitude of the pad above the model sphere (m).
+    azimuth : float
+        Launch azimuth relative to the rotating Earth, from north toward east (rad): the
+        heading held during the vertical rise and the pitch-over.
+    omega : float
+        Rotation rate of the Earth (rad/s; 0 for a non-rotating Earth).
+    j2 : bool
+        Add the J2 zonal term to the inverse-square gravity.
+    plane : ndarray (3,)
+        Inertial unit normal of the pitch plane (:func:`pitch_plane_normal`), or zeros:
+        thrust in the vertical plane of the velocity.
+
+    Returns
+    -------
+    out : ndarray (21,)
+        Values in the order of :data:`OUTPUT_NAMES_3D` (SI, angles in degrees).
+    ts : ndarray (n, 21)
+        Time series, columns :data:`TIMESERIES_NAMES_3D` (angles in radians).
+    """
+    nrow = 0
+    for k in range(7):
+        nrow += max(steps[k], 1) + 1
+    ts = np.zeros((nrow if record else 0, _NTS))
+    durations, tb, mdot, inert, tv, tm, status = phase_plan(
+        burn, prop, gross, t_v, t_m, t_c1, t_c2, a_m
+    )
+    stage_of = np.array([0, 0, 0, -1, 1, -1, 2])
+    mode_of = np.array([0, 1, 0, 0, 0, 0, 2 if kick_mode == 0 else 0])
+
+    m0 = gross[0] + gross[1] + gross[2] + upper_mass + fairing_mass
+    if not m0 > 0.0:
+        status |= ST_MASS
+    x = np.array([0.0, 0.5 * np.pi, site_altitude, 0.0, m0, latitude, longitude, azimuth])
+    config = 0
+    t = 0.0
+
+    _rho0, p0, _t0, _a0 = properties(site_altitude, atm_model)
+    g_r0, _gn0 = gravity_components(R_EARTH + site_altitude, latitude, grav_model, j2)
+    t1_sl = max(thrust_vac[0] - p0 * exit_area[0], 0.0)
+    liftoff_tw = t1_sl / (max(m0, 1e-6) * G0)
+    if t1_sl <= max(m0, 1e-6) * g_r0:
+        status |= ST_LIFTOFF
+    stage3_tw = 0.0
+    liftoff_vi, _gi0, _ai0 = inertial_velocity(x, omega)
+
+    qmax = 0.0
+    nxmax = -1e300
+    nymax = 0.0
+    trans_alpha = 0.0
+    po_mach = 0.0
+
+    K = np.empty((4, NSTATE))
+    xs = np.empty(NSTATE)
+    row = 0
+    crashed = False
+    for ph in range(7):
+        if ph == 3:
+            x[4] -= inert[0]
+            config = 1
+            if fairing_event == 0:
+                x[4] -= fairing_mass
+                config = 2
+        elif ph == 5:
+            x[4] -= inert[1]
+            if fairing_event == 1:
+                x[4] -= fairing_mass
+                config = 2
+        elif ph == 6 and fairing_event == 2:
+            x[4] -= fairing_mass
+            config = 2
+        if ph >= 3 and not x[4] > 0.0:
+            status |= ST_MASS
+
+        st = stage_of[ph]
+        power = 1 if st >= 0 else 0
+        tvac = thrust_vac[st] if st >= 0 else 0.0
+        ae = exit_area[st] if st >= 0 else 0.0
+        md = mdot[st] if st >= 0 else 0.0
+        amode = mode_of[ph]
+        hold = ph == 0
+        hold_az = ph <= 1
+        n = max(steps[ph], 1)
+        dt = durations[ph] / n
+
+        for k in range(n + 1):
+            alpha, mach, rho, q, thr, drag, lift = _forces(
+                t, x, tvac, ae, amode, config, power, tv, tm, alpha_max, a_m,
+                mach_grid, alpha_grid, cd, cl, sref, atm_model, grav_model, j2, omega, aero_on,
+            )  # fmt: skip
+            equations_of_motion(
+                x, thr, drag, lift, alpha, md if power == 1 else 0.0, omega, grav_model, j2,
+                hold, hold_az, plane, t, K[0],
+            )  # fmt: skip
+            m_now = max(x[4], 1e-6)
+            sa = np.sin(alpha)
+            n_x = (thr + lift * sa - drag * np.cos(alpha)) / (m_now * G0)
+            n_y = (thr * sa + lift) / (m_now * G0)
+            if ph == 6 and k == 0:
+                stage3_tw = thr / (m_now * G0)
+            if q > qmax:
+                qmax = q
+            if n_x > nxmax:
+                nxmax = n_x
+            if abs(n_y) > nymax:
+                nymax = abs(n_y)
+            if 0.8 <= mach <= 1.3 and abs(alpha) > trans_alpha:
+                trans_alpha = abs(alpha)
+            if t > 0.0 and not crashed:
+                lost = True
+                finite = True
+                for j in range(NSTATE):
+                    if not np.isfinite(x[j]):
+                        finite = False
+                if not finite:
+                    status |= ST_NAN
+                elif x[2] < 0.0:
+                    status |= ST_GROUND
+                elif ph >= 1 and x[0] < 1.0:
+                    status |= ST_STALL
+                elif abs(x[1]) > np.pi or x[2] > H_DIVERGED or x[0] > V_DIVERGED:
+                    status |= ST_DIVERGED
+                else:
+                    lost = False
+                if lost:
+                    crashed = True
+                    x[0] = 0.0
+                    x[1] = -0.5 * np.pi
+                    x[2] = 0.0
+            if record:
+                vi, gi, ai = inertial_velocity(x, omega)
+                ts[row, 0] = t
+                ts[row, 1] = ph
+                ts[row, 2] = x[2]
+                ts[row, 3] = x[0]
+                ts[row, 4] = x[1]
+                ts[row, 5] = x[3]
+                ts[row, 6] = x[4]
+                ts[row, 7] = alpha
+                ts[row, 8] = mach
+                ts[row, 9] = rho
+                ts[row, 10] = q
+                ts[row, 11] = n_x
+                ts[row, 12] = n_y
+                ts[row, 13] = thr
+                ts[row, 14] = drag
+                ts[row, 15] = x[5]
+                ts[row, 16] = x[6]
+                ts[row, 17] = x[7]
+                ts[row, 18] = vi
+                ts[row, 19] = gi
+                ts[row, 20] = ai
+                row += 1
+            if k == n:
+                if ph == 1:
+                    po_mach = mach
+                break
+            for stage in range(1, 4):
+                c = 1.0 if stage == 3 else 0.5
+                for j in range(NSTATE):
+                    xs[j] = x[j] + c * dt * K[stage - 1, j]
+                a2, _m2, _r2, _q2, thr2, drag2, lift2 = _forces(
+                    t + c * dt, xs, tvac, ae, amode, config, power, tv, tm, alpha_max, a_m,
+                    mach_grid, alpha_grid, cd, cl, sref, atm_model, grav_model, j2, omega,
+                    aero_on,
+                )  # fmt: skip
+                equations_of_motion(
+                    xs, thr2, drag2, lift2, a2, md if power == 1 else 0.0, omega, grav_model,
+                    j2, hold, hold_az, plane, t + c * dt, K[stage],
+                )  # fmt: skip
+            if not crashed:
+                for j in range(NSTATE):
+                    x[j] += dt / 6.0 * (K[0, j] + 2.0 * K[1, j] + 2.0 * K[2, j] + K[3, j])
+            t += dt
+
+    vi, gi, ai = inertial_velocity(x, omega)
+    out = np.empty(_NOUT)
+    out[0] = x[2]
+    out[1] = vi
+    out[2] = np.degrees(gi)
+    out[3] = R_EARTH * x[3]
+    out[4] = qmax
+    out[5] = nxmax
+    out[6] = nymax
+    out[7] = po_mach
+    out[8] = np.degrees(trans_alpha)
+    out[9] = liftoff_tw
+    out[10] = stage3_tw
+    out[11] = x[4]
+    out[13] = x[0]
+    out[14] = np.degrees(x[1])
+    out[15] = np.degrees(x[5])
+    out[16] = np.degrees(x[6])
+    out[17] = np.degrees(x[7])
+    out[18] = np.degrees(ai)
+    out[19] = np.degrees(x[6] + omega * t)
+    out[20] = liftoff_vi
+    finite = (status & ST_NAN) == 0
+    for j in range(_NOUT):
+        if j != 12 and not np.isfinite(out[j]):
+            finite = False
+    if not finite:
+        status |= ST_NAN
+        for j in range(12):
+            out[j] = PENALTY[j]
+        for j in range(13, _NOUT):
+            out[j] = 0.0
+    out[12] = status
+    return out, ts
+
+
+def simulate3d(
+    inputs: Mapping[str, Any],
+    *,
+    latitude: float = 0.0,
+    longitude: float = 0.0,
+    site_altitude: float = 0.0,
+    azimuth: float = 90.0,
+    rotation: bool = True,
+    j2: bool = False,
+    in_plane: bool = True,
+    mach: Sequence[float] = DEFAULT_MACH,
+    alpha_deg: Sequence[float] = DEFAULT_ALPHA_DEG,
+    atmosphere: str = "us1976",
+    gravity: str = "inverse_square",
+    aerodynamics: bool = True,
+    kick_steering: str = "level",
+    fairing_jettison: str = "stage2_separation",
+    steps: Sequence[int] = DEFAULT_STEPS,
+    record: bool = False,
+) -> tuple[dict[str, float], dict[str, np.ndarray] | None]:
+    """Fly one trajectory over the rotating Earth from a mapping of inputs (SI, degrees).
+
+    Parameters
+    ----------
+    inputs
+        As :func:`slv_mdao.trajectory.kernel.simulate`.
+    latitude, longitude : float
+        Launch site (deg, north and east positive).
+    site_altitude : float
+        Pad altitude (m).
+    azimuth : float
+        Launch azimuth relative to the ground, from north toward east (deg).
+    rotation : bool
+        Earth rotates at :data:`~slv_mdao.data.earth.OMEGA_EARTH` (else not at all).
+    j2 : bool
+        J2 term of the gravity (with ``gravity='inverse_square'``).
+    in_plane : bool
+        Thrust kept in the launch plane (the inertially fixed plane of the site and the
+        launch azimuth at lift-off); else in the vertical plane of the velocity.
+    mach, alpha_deg, atmosphere, gravity, aerodynamics, kick_steering, fairing_jettison, steps
+        As :func:`slv_mdao.trajectory.kernel.simulate`.
+    record
+        Also return the time series.
+
+    Returns
+    -------
+    outputs
+        Dict keyed by :data:`OUTPUT_NAMES_3D`.
+    timeseries
+        ``None`` unless ``record``; else arrays keyed by :data:`TIMESERIES_NAMES_3D`
+        (angles in degrees, the rest SI).
+    """
+    val = {k: float(np.asarray(inputs.get(k, d[0])).ravel()[0]) for k, d in SCALAR_INPUTS.items()}
+    mach_grid = np.ascontiguousarray(mach, dtype=float)
+    alpha_grid = np.radians(np.ascontiguousarray(alpha_deg, dtype=float))
+    nm, na = mach_grid.size, alpha_grid.size
+    cd = np.ascontiguousarray(np.asarray(inputs["CD"], dtype=float).reshape(3, 2, nm, na))
+    cl = np.ascontiguousarray(np.asarray(inputs["CL"], dtype=float).reshape(3, nm, na))
+    sref = np.ascontiguousarray(np.asarray(inputs["reference_area"], dtype=float).reshape(3))
+
+    def stage(field: str) -> np.ndarray:
+        return np.array([val[f"stage{i}_{field}"] for i in (1, 2, 3)])
+
+    steps_arr = np.asarray(steps, dtype=np.int64)
+    if steps_arr.shape != (7,):
+        raise ValueError("steps must hold 7 integers (one per phase)")
+    out, ts = simulate_kernel3d(
+        stage("gross_mass"),
+        stage("propellant_mass"),
+        stage("thrust"),
+        stage("burn_time"),
+        stage("exit_area"),
+        val["upper_mass"],
+        val["fairing_mass"],
+        val["vertical_time"],
+        val["pitchover_end_time"],
+        val["coast1_time"],
+        val["coast2_time"],
+        np.radians(val["alpha_max"]),
+        val["maneuver_param"],
+        mach_grid,
+        alpha_grid,
+        cd,
+        cl,
+        sref,
+        _check_choice("atmosphere", atmosphere, MODEL_CODES),
+        _check_choice("gravity", gravity, GRAVITY_CODES),
+        bool(aerodynamics),
+        _check_choice("kick_steering", kick_steering, KICK_CODES),
+        _check_choice("fairing_jettison", fairing_jettison, FAIRING_CODES),
+        steps_arr,
+        bool(record),
+        float(np.radians(latitude)),
+        float(np.radians(longitude)),
+        float(site_altitude),
+        float(np.radians(azimuth)),
+        OMEGA_EARTH if rotation else 0.0,
+        bool(j2),
+        pitch_plane_normal(np.radians(latitude), np.radians(longitude), np.radians(azimuth))
+        if in_plane
+        else np.zeros(3),
+    )
+    outputs = {name: float(out[i]) for i, name in enumerate(OUTPUT_NAMES_3D)}
+    series = None
+    if record:
+        series = {name: ts[:, j].copy() for j, name in enumerate(TIMESERIES_NAMES_3D)}
+        for name in (
+            "gamma",
+            "alpha",
+            "range_angle",
+            "latitude",
+            "longitude",
+            "azimuth",
+            "inertial_flight_path_angle",
+            "inertial_azimuth",
+        ):
+            series[name] = np.degrees(series[name])
+    return outputs, series
