@@ -20,6 +20,7 @@ from slv_mdao.data.parameters import (
     PARAMETER_RANGES,
     REFERENCE_RANGES,
     SET_ELSEWHERE,
+    SITE_RANGES,
     VARIABLE_RANGES,
 )
 from slv_mdao.data.ranges import Range
@@ -67,6 +68,7 @@ def render() -> str:
         "",
     ]
     lines += _table("`[mission]`", "field", [(f"`{k}`", r) for k, r in MISSION_RANGES.items()])
+    lines += _table("`[site]`", "field", [(f"`{k}`", r) for k, r in SITE_RANGES.items()])
     lines += _table(
         "`[variables.NAME]` bounds and initial values",
         "variable",

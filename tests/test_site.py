@@ -1,0 +1,141 @@
+"""Launch sites: the [site] table, the target inclination, the Earth model, and the three
+rotating-Earth cases (they load, evaluate and report the orbit's plane)."""
+
+import json
+import math
+
+import pytest
+
+from slv_mdao.case import load_case
+from slv_mdao.cli.main import main
+from slv_mdao.data.earth import (
+    OMEGA_EARTH,
+    R_EARTH,
+    circular_speed,
+    inertial_launch_azimuth,
+    launch_azimuth,
+    reachable,
+)
+from slv_mdao.testing import CASES_DIR, PAPER_CASE
+
+SITE_CASES = ("alcantara_600km_equatorial", "sso_600km_midlatitude", "polar_600km")
+POLAR = CASES_DIR / "polar_600km.toml"
+
+
+def _write(tmp_path, text):
+    f = tmp_path / "case.toml"
+    f.write_text(text)
+    return f
+
+
+def test_azimuth_formula_is_spherical_trigonometry_and_the_velocity_triangle():
+    # cos(i) = cos(phi) sin(beta_I): due east reaches i = phi, due north i = 90 deg
+    assert inertial_launch_azimuth(28.5, 28.5) == pytest.approx(90.0)
+    assert inertial_launch_azimuth(28.5, 90.0) == pytest.approx(0.0, abs=1e-12)
+    assert inertial_launch_azimuth(28.5, 90.0, "south") == pytest.approx(180.0)
+    beta = inertial_launch_azimuth(34.7, 97.76, "south")
+    assert math.cos(math.radians(34.7)) * math.sin(math.radians(beta)) == pytest.approx(
+        math.cos(math.radians(97.76))
+    )
+    # the ground-relative azimuth plus the pad's eastward speed points along beta_I
+    v = circular_speed(600e3)
+    az = math.radians(launch_azimuth(34.7, 97.76, v, "south"))
+    vs = OMEGA_EARTH * R_EARTH * math.cos(math.radians(34.7))
+    # the relative speed u along az: u sin(az) + vs = v sin(beta), u cos(az) = v cos(beta)
+    u = v * math.cos(math.radians(beta)) / math.cos(az)
+    assert u * math.sin(az) + vs == pytest.approx(v * math.sin(math.radians(beta)))
+    # polar from near the equator: a little west of north, cancelling the pad's speed
+    assert 350.0 < launch_azimuth(5.2, 90.0, v) < 360.0
+    assert not reachable(34.7, 20.0) and not reachable(34.7, 160.0) and reachable(34.7, 34.7)
+
+
+def test_paper_case_stays_the_2d_model():
+    case = load_case(PAPER_CASE)
+    assert case.model["earth"] == "nonrotating-2d" and case.site == {}
+    assert "i1_inclination" not in case.constraint_names
+
+
+@pytest.mark.parametrize("name", SITE_CASES)
+def test_site_cases_load_and_evaluate(name, capsys):
+    case = load_case(CASES_DIR / f"{name}.toml")
+    assert case.model["earth"] == "rotating-3d"
+    assert "i1_inclination" in case.constraint_names
+    assert main(["evaluate", str(CASES_DIR / f"{name}.toml"), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    orbit = res["orbit"]
+    assert abs(orbit["inclination_deg"] - case.mission["inclination"]) < 0.1
+    assert 0.0 <= orbit["raan_deg"] < 360.0
+    traj = res["trajectory"]
+    assert traj["status"] == 0
+    pad = OMEGA_EARTH * R_EARTH * math.cos(math.radians(case.site["latitude"]))
+    assert traj["liftoff_inertial_velocity_m_s"] == pytest.approx(pad, rel=1e-9)
+    g = (orbit["inclination_deg"] - case.mission["inclination"]) / case.constraints[
+        "max_inclination_error"
+    ]
+    assert res["constraints"]["i1_inclination"] == pytest.approx(g**2 - 1.0)
+
+
+def test_eastward_equatorial_site_flies_faster_than_a_polar_one(capsys):
+    speeds = {}
+    for name in ("alcantara_600km_equatorial", "polar_600km"):
+        assert main(["evaluate", str(CASES_DIR / f"{name}.toml"), "--json"]) == 0
+        speeds[name] = json.loads(capsys.readouterr().out)["trajectory"]["final_velocity_m_s"]
+    # same initial design: the eastward launch carries the pad's 465 m/s, the polar one not
+    assert speeds["alcantara_600km_equatorial"] - speeds["polar_600km"] > 200.0
+
+
+def test_unreachable_inclination_is_one_line(tmp_path, refused):
+    text = POLAR.read_text().replace("inclination = 90.0 ", "inclination = 3.0 ")
+    f = _write(tmp_path, text)
+    refused(["evaluate", str(f)], "mission.inclination", "3", "cannot be reached directly")
+
+
+def test_site_without_rotating_earth_is_one_line(tmp_path, refused):
+    text = POLAR.read_text().replace('earth = "rotating-3d"', 'earth = "nonrotating-2d"')
+    refused(["evaluate", str(_write(tmp_path, text))], "site", "rotating-3d")
+
+
+def test_rotating_earth_without_site_is_one_line(tmp_path, refused):
+    text = PAPER_CASE.read_text().replace("[model]\n", '[model]\nearth = "rotating-3d"\n')
+    refused(["evaluate", str(_write(tmp_path, text))], "model.earth", "[site]")
+
+
+def test_inclination_without_site_is_one_line(tmp_path, refused):
+    text = PAPER_CASE.read_text().replace(
+        'targets = "paper"', 'targets = "paper"\ninclination = 51.6'
+    )
+    refused(["evaluate", str(_write(tmp_path, text))], "mission.inclination", "[site]")
+
+
+@pytest.mark.parametrize(
+    "old, new, needles",
+    [
+        ("latitude = 5.2 ", "latitude = 95.0 ", ("site.latitude", "95")),
+        ("latitude = 5.2 ", "latitud = 5.2 ", ("site.latitud", "latitude")),
+        ('direction = "north"', 'direction = "east"', ("site.direction", "east")),
+        ("inclination_tolerance = 0.5 ", "inclination_tolerance = 0.0 ", ("tolerance", "0")),
+        ("inclination = 90.0 ", "inclination = 190.0 ", ("mission.inclination", "190")),
+    ],
+)
+def test_bad_site_fields_are_one_line(tmp_path, refused, old, new, needles):
+    text = POLAR.read_text()
+    assert old in text
+    refused(["evaluate", str(_write(tmp_path, text.replace(old, new)))], *needles)
+
+
+def test_azimuth_needs_an_inclination_or_a_value(tmp_path, refused):
+    text = (
+        POLAR.read_text()
+        .replace("inclination = 90.0 ", "")
+        .replace("inclination_tolerance = 0.5 ", "")
+    )
+    refused(["evaluate", str(_write(tmp_path, text))], "site.launch_azimuth", "inclination")
+
+
+def test_inclination_override_moves_the_azimuth():
+    case = load_case(POLAR).with_overrides({"inclination": "80"})
+    assert case.mission["inclination"] == 80.0
+    assert case.site["launch_azimuth"] == pytest.approx(
+        launch_azimuth(5.2, 80.0, circular_speed(600e3))
+    )
+    assert load_case(case.source).site != case.site

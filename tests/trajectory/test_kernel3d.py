@@ -1,0 +1,172 @@
+"""The 3-D kernel over the rotating Earth against physics: inertial invariants of free
+flight, the lift-off speed of the rotating pad, the plane of a due-east launch, the 2-D
+kernel as the non-rotating equatorial limit, and the rotation's speed gain."""
+
+import numpy as np
+import pytest
+
+from slv_mdao.data.earth import MU_EARTH, OMEGA_EARTH, R_EARTH
+from slv_mdao.testing import table6_inputs
+from slv_mdao.trajectory.kernel import GRAVITY_CODES, simulate
+from slv_mdao.trajectory.kernel3d import OUTPUT_NAMES_3D, coast, simulate3d
+from slv_mdao.trajectory.orbit import orbit_plane
+
+
+def _inertial_cartesian(states, times, omega):
+    """Inertial position and velocity (m, m/s) of kernel states (rows V, gamma, h, sigma, m,
+    phi, lambda, A), the inertial frame being the Earth-fixed one at t = 0."""
+    v, gam, h, _s, _m, lat, lon, az = states.T
+    r = R_EARTH + h
+    lon_i = lon + omega * times
+    up = np.stack([np.cos(lat) * np.cos(lon_i), np.cos(lat) * np.sin(lon_i), np.sin(lat)], 1)
+    east = np.stack([-np.sin(lon_i), np.cos(lon_i), np.zeros_like(lat)], 1)
+    north = np.stack([-np.sin(lat) * np.cos(lon_i), -np.sin(lat) * np.sin(lon_i), np.cos(lat)], 1)
+    vu = v * np.sin(gam)
+    ve = v * np.cos(gam) * np.sin(az) + omega * r * np.cos(lat)
+    vn = v * np.cos(gam) * np.cos(az)
+    pos = r[:, None] * up
+    vel = vu[:, None] * up + ve[:, None] * east + vn[:, None] * north
+    return pos, vel
+
+
+def _x0(v=3000.0, gam=30.0, h=200e3, lat=30.0, lon=20.0, az=40.0):
+    return np.array(
+        [v, np.radians(gam), h, 0.0, 1000.0, np.radians(lat), np.radians(lon), np.radians(az)]
+    )
+
+
+@pytest.mark.parametrize("omega", [0.0, OMEGA_EARTH])
+def test_free_flight_without_gravity_is_a_straight_line(omega):
+    # no gravity, thrust or air: the inertial path is r0 + v0 t, whatever the frame's rotation
+    duration, n = 300.0, 3000
+    states = coast(_x0(), duration, n, omega, GRAVITY_CODES["none"], False)
+    t = np.linspace(0.0, duration, n + 1)
+    pos, vel = _inertial_cartesian(states, t, omega)
+    line = pos[0] + np.outer(t, vel[0])
+    dev = np.linalg.norm(pos - line, axis=1).max()
+    assert dev / np.linalg.norm(pos[0]) < 1e-9
+    assert np.abs(vel - vel[0]).max() / np.linalg.norm(vel[0]) < 1e-9
+
+
+@pytest.mark.parametrize("omega", [0.0, OMEGA_EARTH])
+def test_inverse_square_coast_keeps_energy_and_angular_momentum(omega):
+    # vacuum Kepler coast: specific energy and the angular-momentum vector are invariants
+    duration, n = 1500.0, 15000
+    states = coast(
+        _x0(v=7000.0, gam=5.0), duration, n, omega, GRAVITY_CODES["inverse_square"], False
+    )
+    t = np.linspace(0.0, duration, n + 1)
+    pos, vel = _inertial_cartesian(states, t, omega)
+    energy = 0.5 * np.sum(vel**2, 1) - MU_EARTH / np.linalg.norm(pos, axis=1)
+    hvec = np.cross(pos, vel)
+    assert np.abs(energy / energy[0] - 1.0).max() < 1e-9
+    assert np.linalg.norm(hvec - hvec[0], axis=1).max() / np.linalg.norm(hvec[0]) < 1e-9
+
+
+def test_j2_coast_keeps_energy_and_polar_angular_momentum():
+    # J2 is a conservative, axially symmetric field: energy (with the J2 potential) and the
+    # polar component of the angular momentum are invariants; the node regresses
+    duration, n = 1500.0, 15000
+    states = coast(_x0(v=7000.0, gam=5.0), duration, n, OMEGA_EARTH, 0, True)
+    t = np.linspace(0.0, duration, n + 1)
+    pos, vel = _inertial_cartesian(states, t, OMEGA_EARTH)
+    from slv_mdao.data.earth import J2_EARTH, R_EQUATOR
+
+    r = np.linalg.norm(pos, axis=1)
+    s = pos[:, 2] / r
+    pot = -MU_EARTH / r * (1.0 - J2_EARTH * (R_EQUATOR / r) ** 2 * (3.0 * s * s - 1.0) / 2.0)
+    energy = 0.5 * np.sum(vel**2, 1) + pot
+    hz = np.cross(pos, vel)[:, 2]
+    assert np.abs(energy / energy[0] - 1.0).max() < 1e-9
+    assert np.abs(hz / hz[0] - 1.0).max() < 1e-9
+
+
+@pytest.mark.parametrize("lat", [0.0, -2.3, 34.7])
+def test_liftoff_inertial_speed_is_that_of_the_rotating_pad(lat):
+    out, ts = simulate3d(table6_inputs(), latitude=lat, azimuth=90.0, record=True)
+    expect = OMEGA_EARTH * R_EARTH * np.cos(np.radians(lat))
+    assert out["liftoff_inertial_velocity"] == pytest.approx(expect, rel=1e-9)
+    assert ts["inertial_velocity"][0] == pytest.approx(expect, rel=1e-9)
+    assert ts["inertial_azimuth"][0] == pytest.approx(90.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("lat", [-2.3, 28.5, 51.6])
+def test_due_east_launch_reaches_the_site_latitude_as_inclination(lat):
+    # the inertial velocity of a due-east launch points east at the site: the orbit's
+    # highest latitude is the site's, i = |phi| (thrust kept in the launch plane)
+    out, _ = simulate3d(table6_inputs(), latitude=lat, longitude=-44.4, azimuth=90.0)
+    assert out["status"] == 0
+    inc = orbit_plane(
+        out["final_latitude"], out["final_inertial_azimuth"], out["final_inertial_longitude"]
+    )["inclination"]
+    assert abs(inc - abs(lat)) < 0.01
+
+
+@pytest.mark.parametrize("kick", ["level", "zero_alpha"])
+def test_non_rotating_equatorial_in_plane_flight_is_the_2d_kernel(kick):
+    inp = table6_inputs()
+    out2, ts2 = simulate(inp, kick_steering=kick, record=True)
+    out3, ts3 = simulate3d(
+        inp, latitude=0.0, longitude=0.0, azimuth=90.0, rotation=False, kick_steering=kick,
+        record=True,
+    )  # fmt: skip
+    for name, val in out2.items():
+        assert out3[name] == pytest.approx(val, rel=1e-9, abs=1e-9), name
+    for name, col in ts2.items():
+        np.testing.assert_allclose(ts3[name], col, rtol=1e-9, atol=1e-9, err_msg=name)
+    assert abs(out3["final_latitude"]) < 1e-9
+
+
+def _losses(ts):
+    """Inertial speed balance of a flight from its time series (trapezoid rule per phase).
+
+    ``d|V_I|/dt = (T d.v_I - D v_R.v_I) / m - g sin(gamma_I)``, with ``d`` the thrust
+    direction (the relative velocity turned by alpha in its vertical plane) and ``v_R``,
+    ``v_I`` the unit relative and inertial velocities. Returns (ideal = int T/m dt,
+    losses = int [T (1 - d.v_I) + D v_R.v_I] / m + g sin(gamma_I) dt).
+    """
+    deg = np.pi / 180.0
+    gam, az, alpha = ts["gamma"] * deg, ts["azimuth"] * deg, ts["alpha"] * deg
+    gi, ai = ts["inertial_flight_path_angle"] * deg, ts["inertial_azimuth"] * deg
+    vr = np.stack([np.sin(gam), np.cos(gam) * np.sin(az), np.cos(gam) * np.cos(az)], 1)
+    ng = np.stack([np.cos(gam), -np.sin(gam) * np.sin(az), -np.sin(gam) * np.cos(az)], 1)
+    vi = np.stack([np.sin(gi), np.cos(gi) * np.sin(ai), np.cos(gi) * np.cos(ai)], 1)
+    d = np.cos(alpha)[:, None] * vr + np.sin(alpha)[:, None] * ng
+    g = MU_EARTH / (R_EARTH + ts["h"]) ** 2
+    m = ts["mass"]
+    ideal_rate = ts["thrust"] / m
+    loss_rate = (
+        ts["thrust"] * (1.0 - np.sum(d * vi, 1)) + ts["drag"] * np.sum(vr * vi, 1)
+    ) / m + g * np.sin(gi)
+    ideal = loss = 0.0
+    for ph in range(7):
+        sel = ts["phase"] == ph
+        ideal += np.trapezoid(ideal_rate[sel], ts["t"][sel])
+        loss += np.trapezoid(loss_rate[sel], ts["t"][sel])
+    return ideal, loss
+
+
+def test_eastward_equatorial_rotation_gain_is_omega_r_less_the_change_of_losses():
+    inp = table6_inputs()
+    steps = (60, 400, 600, 40, 600, 400, 400)  # fine steps: the quadrature of the balance
+    res = {}
+    for rot in (False, True):
+        out, ts = simulate3d(inp, azimuth=90.0, rotation=rot, steps=steps, record=True)
+        ideal, loss = _losses(ts)
+        gain = out["final_velocity"] - ts["inertial_velocity"][0]
+        # the kernel's inertial speed follows the inertial speed balance
+        assert gain == pytest.approx(ideal - loss, abs=1.0)
+        res[rot] = (out["final_velocity"], ideal, loss)
+    dv = res[True][0] - res[False][0]
+    predicted = (
+        OMEGA_EARTH * R_EARTH + (res[True][1] - res[False][1]) - (res[True][2] - res[False][2])
+    )
+    assert dv == pytest.approx(predicted, abs=2.0)
+    # the gain is well below omega R here: the same burn flown faster climbs higher
+    assert dv < OMEGA_EARTH * R_EARTH
+
+
+def test_outputs_finite_on_a_design_that_cannot_fly():
+    out, _ = simulate3d(table6_inputs(stage1_thrust=1e5), latitude=34.7, azimuth=192.0)
+    assert int(out["status"]) & 1
+    assert all(np.isfinite(out[n]) for n in OUTPUT_NAMES_3D)
