@@ -4,12 +4,13 @@ Usage::
 
     python benchmarks/bench_trajectory.py [--repeat 300] [--convergence]
 
-Prints the median wall time of one kernel call, of one ``TrajectoryComp.compute`` and of
-two floors: the same kernel with aerodynamics and atmosphere off (vacuum, no aero) and a
-bare RK4 loop with the same number of steps on a trivial 5-state right-hand side. The
-Table 6 design with a hand-made stand-in aerodynamic table (the real tables come from the
-aerodynamics discipline) is flown. ``--convergence`` prints the step-convergence study of
-``docs/trajectory.md``.
+Prints the median wall time of one kernel call (the 2-D kernel and the 3-D kernel over the
+rotating Earth, :mod:`slv_mdao.trajectory.kernel3d`, target 0.5 ms), of one
+``TrajectoryComp.compute`` and of two floors: the same kernel with aerodynamics and
+atmosphere off (vacuum, no aero) and a bare RK4 loop with the same number of steps on a
+trivial 5-state right-hand side. The Table 6 design with a hand-made stand-in aerodynamic
+table (the real tables come from the aerodynamics discipline) is flown. ``--convergence``
+prints the step-convergence study of ``docs/trajectory.md``.
 """
 
 from __future__ import annotations
@@ -22,8 +23,10 @@ import numpy as np
 import openmdao.api as om
 
 from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
+from slv_mdao.data.earth import OMEGA_EARTH
 from slv_mdao.testing import table6_inputs
 from slv_mdao.trajectory.kernel import DEFAULT_STEPS, simulate, simulate_kernel
+from slv_mdao.trajectory.kernel3d import pitch_plane_normal, simulate_kernel3d
 from slv_mdao.trajectory.trajectory_comp import TrajectoryComp
 
 
@@ -77,6 +80,11 @@ def bench(repeat: int) -> None:
     inputs = table6_inputs()
     args = _kernel_args(inputs, 0, True)
     t_kernel = _median_time(lambda: simulate_kernel(*args), repeat)
+    lat, lon, az = np.radians(34.7), np.radians(-120.6), np.radians(191.5)
+    args3d = args + (lat, lon, 0.0, az, OMEGA_EARTH, False, pitch_plane_normal(lat, lon, az))
+    t_kernel3d = _median_time(lambda: simulate_kernel3d(*args3d), repeat)
+    args3d_j2 = args3d[:-2] + (True, args3d[-1])
+    t_kernel3d_j2 = _median_time(lambda: simulate_kernel3d(*args3d_j2), repeat)
     args_floor = _kernel_args(inputs, 2, False)
     t_floor = _median_time(lambda: simulate_kernel(*args_floor), repeat)
     steps = np.asarray(DEFAULT_STEPS, dtype=np.int64)
@@ -93,12 +101,15 @@ def bench(repeat: int) -> None:
 
     print(f"steps per phase {tuple(DEFAULT_STEPS)} (total {int(steps.sum())} RK4 steps)")
     print(f"kernel (us1976 + aero tables)       median {t_kernel * 1e3:8.4f} ms")
+    print(f"kernel3d (rotating Earth, site)     median {t_kernel3d * 1e3:8.4f} ms")
+    print(f"kernel3d with J2                    median {t_kernel3d_j2 * 1e3:8.4f} ms")
     print(f"TrajectoryComp.compute              median {t_comp * 1e3:8.4f} ms")
     print(f"floor: kernel, vacuum and no aero   median {t_floor * 1e3:8.4f} ms")
     print(f"floor: bare RK4, trivial RHS        median {t_bare * 1e3:8.4f} ms")
     print(f"ratio kernel / kernel-vacuum-no-aero  {t_kernel / t_floor:6.2f}")
     print(f"ratio kernel / bare RK4               {t_kernel / t_bare:6.2f}")
     print(f"ratio compute / kernel                {t_comp / t_kernel:6.2f}")
+    print(f"ratio kernel3d / kernel               {t_kernel3d / t_kernel:6.2f}")
 
 
 def convergence() -> None:
