@@ -304,12 +304,16 @@ def _design_figures(
     run: RunHistory, best: EvaluatedCase, feasible: bool, res: dict, ts: dict, geo: dict
 ) -> dict[str, Any]:
     """Vehicle, flight and margins figures of the reported design."""
-    from slv_mdao.post.plots.flight import plot_flight
+    from slv_mdao.post.plots.flight import plot_flight, plot_ground_track
     from slv_mdao.post.plots.margins import plot_margins
     from slv_mdao.post.plots.vehicle import plot_vehicle
 
     kind = "best feasible design" if feasible else "least infeasible design"
+    extra = {}
+    if "latitude" in ts:  # a 3-D flight over the rotating Earth
+        extra["ground_track"] = plot_ground_track(ts, title=f"ground track of the {kind}")
     return {
+        **extra,
         "vehicle": plot_vehicle(geo),
         "flight": plot_flight(
             ts, run.case.constraints, title=f"flight of the {kind} (case {best.index})"
@@ -376,6 +380,8 @@ def _design_sections(
         "![flight](figures/flight.png)",
         "",
     ]
+    if "latitude" in ts:
+        lines += ["![ground track](figures/ground_track.png)", ""]
     tr = res["trajectory"]
     lines += [
         f"Final altitude {tr['final_altitude_m'] / 1e3:.1f} km, final velocity "
@@ -396,11 +402,27 @@ def _design_sections(
                 ["apogee altitude (km)", _fmt(orb["apogee_altitude_m"] / 1e3, 6), target],
                 ["eccentricity", _fmt(orb["eccentricity"], 4), "0"],
                 ["semi-major axis (km)", _fmt(orb["semi_major_axis_m"] / 1e3, 6), ""],
+                *_plane_rows(orb, run.case.mission),
             ],
         ),
         "",
     ]
     return lines
+
+
+def _plane_rows(orb: dict[str, Any], mission: dict[str, Any]) -> list[list[str]]:
+    """Inclination and RAAN rows of the orbit table, after a 3-D flight (else none)."""
+    if orb.get("inclination_deg") is None:
+        return []
+    target = mission.get("inclination")
+    return [
+        [
+            "inclination (deg)",
+            _fmt(orb["inclination_deg"], 5),
+            "" if target is None else _fmt(target, 5),
+        ],
+        ["RAAN from Greenwich at lift-off (deg)", _fmt(orb["raan_deg"], 5), ""],
+    ]
 
 
 def _certificate_section(

@@ -5,7 +5,9 @@ axial and normal load factors against time, and altitude against ground range. T
 of phases 1-6 (pitch-over, stage-1 gravity turn, coast 1, stage-2 burn, coast 2, kick) are
 dotted vertical lines on every time panel; the limits of the paper's Table 4 that apply to
 a curve are dashed red lines; the transonic window 0.8 <= M <= 1.3 in which C6 asks for
-zero angle of attack is shaded on the angle-of-attack panel.
+zero angle of attack is shaded on the angle-of-attack panel. After a 3-D flight over the
+rotating Earth the velocity panel also shows the inertial speed (the relative one is
+``V``), and :func:`plot_ground_track` draws the ground track (longitude, latitude).
 """
 
 from __future__ import annotations
@@ -111,8 +113,26 @@ def plot_flight(
         (axes[3, 0], np.asarray(ts["n_y"]), "normal load factor n_y (-)"),
     ]
     starts = phase_starts(ts)
+    if "inertial_velocity" in ts:
+        panels[1] = (axes[0, 1], np.asarray(ts["V"]), "velocity (m/s)")
+        axes[0, 1].plot(
+            t,
+            np.asarray(ts["inertial_velocity"]),
+            color="tab:green",
+            lw=1.2,
+            ls="--",
+            gid=DATA_GID,
+            label="inertial V_I",
+        )
     for ax, y, label in panels:
-        ax.plot(t, y, color="tab:blue", lw=1.5, gid=DATA_GID)
+        ax.plot(
+            t,
+            y,
+            color="tab:blue",
+            lw=1.5,
+            gid=DATA_GID,
+            label="relative V" if ax is axes[0, 1] and "inertial_velocity" in ts else None,
+        )
         ax.set_xlabel("time t (s)")
         ax.set_ylabel(label)
         ax.set_xlim(0.0, float(t[-1]) * 1.02 if t.size else 1.0)
@@ -171,7 +191,58 @@ def plot_flight(
         )
         axes[1, 1].legend(loc="lower right", fontsize=8)
 
+    if "inertial_velocity" in ts:
+        axes[0, 1].legend(loc="center right", fontsize=8)
     _ground_track(axes[3, 1], ts, starts, lim)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def plot_ground_track(ts: Mapping[str, np.ndarray], title: str | None = None) -> Figure:
+    """Ground track of a 3-D flight: latitude against longitude, phase starts marked.
+
+    Parameters
+    ----------
+    ts : mapping
+        Time series of a 3-D flight (``latitude``, ``longitude`` in deg, ``t``, ``phase``),
+        from :func:`slv_mdao.model.results.timeseries_of` on a rotating-Earth case.
+    title : str or None
+        Figure title.
+
+    Returns
+    -------
+    Figure
+        One axes: the track (gid ``'data'``), the pad (``'site'``) and the phase starts
+        (``'phase_boundary'``).
+    """
+    lat = np.asarray(ts["latitude"], dtype=float)
+    lon = np.asarray(ts["longitude"], dtype=float)
+    lon = np.degrees(np.unwrap(np.radians(lon)))
+    fig = Figure(figsize=(7.0, 5.5), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(lon, lat, color="tab:blue", lw=1.5, gid=DATA_GID)
+    ax.plot(lon[0], lat[0], "k^", ms=8, gid="site", label="launch site")
+    phase = np.asarray(ts["phase"]).astype(int)
+    markers = "os^vDP*"
+    for j, (k, ts_k) in enumerate(phase_starts(ts)):
+        i = int(np.flatnonzero(phase == k)[0])
+        ax.plot(
+            lon[i],
+            lat[i],
+            markers[j % len(markers)],
+            ms=5,
+            ls="none",
+            color=f"C{j + 1}",
+            gid=PHASE_GID,
+            label=f"{PHASES[k][0]} starts, {ts_k:.1f} s",
+        )
+    ax.plot(lon[-1], lat[-1], "r*", ms=10, gid=DATA_GID, label="injection")
+    ax.set_xlabel("longitude (deg, east positive)")
+    ax.set_ylabel("latitude (deg)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
     if title:
         fig.suptitle(title)
     return fig
