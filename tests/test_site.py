@@ -139,3 +139,13 @@ def test_inclination_override_moves_the_azimuth():
         launch_azimuth(5.2, 80.0, circular_speed(600e3))
     )
     assert load_case(case.source).site != case.site
+
+
+def test_text_output_lists_the_orbit_plane(capsys):
+    assert main(["evaluate", str(POLAR)]) == 0
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if ln.startswith("orbit: inclination"))
+    assert abs(float(line.split()[-1]) - 90.0) < 0.1
+    assert "orbit: RAAN" in out
+    assert main(["evaluate", str(PAPER_CASE)]) == 0
+    assert "inclination" not in capsys.readouterr().out

@@ -100,6 +100,12 @@ def format_evaluation(res: dict[str, Any], paper: dict[str, Any] | None = None) 
         ("orbit: eccentricity", "-", res["orbit"]["eccentricity"], None),
         ("orbit: semi-major axis", "km", res["orbit"]["semi_major_axis_m"] / 1e3, None),
     ]
+    if "inclination_deg" in res["orbit"]:  # a 3-D flight over the rotating Earth
+        rows += [
+            ("relative velocity", "m/s", tr["final_relative_velocity_m_s"], None),
+            ("orbit: inclination", "deg", res["orbit"]["inclination_deg"], None),
+            ("orbit: RAAN (Greenwich)", "deg", res["orbit"]["raan_deg"], None),
+        ]
     d = res["design"]
     lines = [
         f"objective: {res['objective']['name']} = {res['objective']['value']:.6g}",
