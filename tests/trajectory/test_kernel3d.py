@@ -170,3 +170,16 @@ def test_outputs_finite_on_a_design_that_cannot_fly():
     out, _ = simulate3d(table6_inputs(stage1_thrust=1e5), latitude=34.7, azimuth=192.0)
     assert int(out["status"]) & 1
     assert all(np.isfinite(out[n]) for n in OUTPUT_NAMES_3D)
+
+
+@pytest.mark.parametrize("lat, inc, direction", [(34.7, 97.76, "south"), (5.2, 90.0, "north")])
+def test_without_rotation_the_inertial_azimuth_formula_reaches_the_inclination(lat, inc, direction):
+    # non-rotating Earth: the launch plane is the orbit plane, sin(beta) = cos(i) / cos(phi)
+    from slv_mdao.data.earth import inertial_launch_azimuth
+
+    az = inertial_launch_azimuth(lat, inc, direction) % 360.0
+    out, _ = simulate3d(table6_inputs(), latitude=lat, azimuth=az, rotation=False)
+    got = orbit_plane(
+        out["final_latitude"], out["final_inertial_azimuth"], out["final_inertial_longitude"]
+    )["inclination"]
+    assert abs(got - inc) < 0.01
