@@ -7,20 +7,19 @@ State (Earth-fixed, rotating frame; velocity *relative* to the rotating Earth): 
 velocity, from north toward east). Equations of motion of a point mass over a spherical
 Earth rotating at the constant rate ``omega`` about its polar axis, written in the rotating
 frame (Vinh, Busemann & Culp, *Hypersonic and Planetary Entry Flight Mechanics*, 1980,
-Eqs. 2.61-2.66 with their heading ``psi`` from east turned into the azimuth
-``A = 90 deg - psi``; the same in Tewari, *Atmospheric and Space Flight Dynamics*, 2007,
-Ch. 12)::
+Chapter 2, with their heading ``psi`` from east turned into the azimuth
+``A = 90 deg - psi``; the same in Tewari, *Atmospheric and Space Flight Dynamics*, 2007)::
 
     dh/dt     = V sin(gamma)
     dphi/dt   = V cos(gamma) cos(A) / r
     dlam/dt   = V cos(gamma) sin(A) / (r cos(phi))
     dsigma/dt = V cos(gamma) / r
-    dV/dt     = (T cos(alpha) - D) / m + g_T
+    dV/dt     = (T_t - D) / m + g_T
                 + omega^2 r cos(phi) (sin(gamma) cos(phi) - cos(gamma) sin(phi) cos(A))
-    dgamma/dt = (T sin(alpha) + L) / (m V) + g_N / V + V cos(gamma) / r
+    dgamma/dt = (T_n + L) / (m V) + g_N / V + V cos(gamma) / r
                 + 2 omega cos(phi) sin(A)
                 + omega^2 r cos(phi) (cos(gamma) cos(phi) + sin(gamma) sin(phi) cos(A)) / V
-    dA/dt     = g_L / (V cos(gamma)) + V cos(gamma) sin(A) tan(phi) / r
+    dA/dt     = (T_l / m + g_L) / (V cos(gamma)) + V cos(gamma) sin(A) tan(phi) / r
                 - 2 omega (tan(gamma) cos(phi) cos(A) - sin(phi))
                 + omega^2 r sin(phi) cos(phi) sin(A) / (V cos(gamma))
     dm/dt     = -mdot
@@ -33,7 +32,8 @@ along the velocity, normal to it in the vertical plane and lateral: inverse squa
 the zonal term of the potential ``-mu/r [1 - J2 (a_e/r)^2 P2(sin phi)]``: radial
 ``mu/r^2 [1 - 3/2 J2 (a_e/r)^2 (3 sin^2 phi - 1)]`` inward and ``-3 mu J2 a_e^2 sin(phi)
 cos(phi) / r^4`` northward (Vallado, *Fundamentals of Astrodynamics and Applications*,
-4th ed., Sec. 8.6; ``a_e`` the WGS 84 equatorial radius the EGM2008 ``J2`` is referred to).
+4th ed., zonal harmonics; ``a_e`` the WGS 84 equatorial radius the EGM2008 ``J2`` is
+referred to).
 
 Aerodynamics act on the air-relative velocity; the atmosphere rotates with the Earth, so
 that is ``V`` itself (no wind): ``q = rho V^2 / 2``, ``Mach = V / a``; lift lies in the
@@ -42,10 +42,11 @@ the plane through the Earth's centre, the site and the launch azimuth at lift-of
 in inertial space (as the pitch axis of a launcher's attitude reference). The thrust is
 the velocity turned by ``alpha`` in its vertical plane (the 2-D law), projected on that
 plane (:func:`thrust_components`); its components along, normal to and across the
-velocity enter the equations above (``T cos(alpha)`` and ``T sin(alpha)`` when the
-velocity lies in the plane). Phases, pitch program, kick laws, staging, propulsion, status bits and
-penalties are those of :mod:`slv_mdao.trajectory.kernel` (the same helpers, step counts
-and output vector), with two 3-D rules:
+velocity are ``T_t``, ``T_n``, ``T_l`` above (``T cos(alpha)``, ``T sin(alpha)``, 0 when
+the velocity lies in the plane). Phases, pitch program, kick laws, staging, propulsion,
+status bits and penalties are those of :mod:`slv_mdao.trajectory.kernel` (its helpers,
+constants, step counts and output vector are imported; :func:`phase_plan` restates its
+timing rules, because the 2-D kernel's code path is kept as it is), with two 3-D rules:
 
 * During the vertical rise (phase 0) ``gamma = 90 deg`` and ``A`` = the launch azimuth are
   held (the launcher leaves the pad vertically in the Earth-fixed frame).
