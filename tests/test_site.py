@@ -149,3 +149,18 @@ def test_text_output_lists_the_orbit_plane(capsys):
     assert "orbit: RAAN" in out
     assert main(["evaluate", str(PAPER_CASE)]) == 0
     assert "inclination" not in capsys.readouterr().out
+
+
+def test_report_of_a_rotating_earth_run_shows_the_plane_and_the_ground_track(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["optimize", str(POLAR), "--pop", "4", "--gen", "1", "--out", str(out), "--quiet"]
+    assert main(args) in (0, 1)  # 1: no feasible design in this tiny run
+    result = json.loads((out / "result.json").read_text())
+    point = result["best"] or result["final_point"]
+    assert 0.0 <= point["orbit"]["inclination_deg"] <= 180.0
+    assert main(["report", str(out)]) == 0
+    capsys.readouterr()
+    report = (out / "report.md").read_text()
+    assert "| inclination (deg) |" in report and "RAAN" in report
+    assert "![ground track](figures/ground_track.png)" in report
+    assert (out / "figures" / "ground_track.png").stat().st_size > 1000
