@@ -164,3 +164,17 @@ def test_report_of_a_rotating_earth_run_shows_the_plane_and_the_ground_track(tmp
     assert "| inclination (deg) |" in report and "RAAN" in report
     assert "![ground track](figures/ground_track.png)" in report
     assert (out / "figures" / "ground_track.png").stat().st_size > 1000
+
+
+def test_total_derivatives_of_a_rotating_earth_case():
+    # what a gradient optimizer (enumerate's SLSQP) asks of the 3-D model
+    import numpy as np
+
+    from slv_mdao.model.problem import build_problem
+
+    prob = build_problem(load_case(POLAR), fixed_motors=True)
+    prob.run_model()
+    totals = prob.compute_totals(of=["i1_inclination", "o1_perigee_altitude"])
+    assert all(np.all(np.isfinite(v)) for v in totals.values())
+    d_incl = totals[("i1_inclination", "pitchover_end_time")]
+    assert np.all(np.isfinite(d_incl))

@@ -136,6 +136,20 @@ def injection_orbit_derivatives(
     return out
 
 
+def _atan2(y, x):
+    """``arctan2`` that also takes complex-step perturbed arguments.
+
+    The real part is ``arctan2`` of the real parts; the imaginary part carries the
+    derivative ``(x dy - y dx) / (x^2 + y^2)``.
+    """
+    if not (np.iscomplexobj(y) or np.iscomplexobj(x)):
+        return np.arctan2(y, x)
+    y = np.asarray(y, dtype=complex)
+    x = np.asarray(x, dtype=complex)
+    yr, xr = y.real, x.real
+    return np.arctan2(yr, xr) + 1j * (xr * y.imag - yr * x.imag) / (xr * xr + yr * yr)
+
+
 def orbit_plane(latitude_deg, inertial_azimuth_deg, inertial_longitude_deg) -> dict:
     """Inclination and right ascension of the ascending node through a point of the orbit.
 
@@ -166,8 +180,8 @@ def orbit_plane(latitude_deg, inertial_azimuth_deg, inertial_longitude_deg) -> d
     beta = np.asarray(inertial_azimuth_deg) * deg
     ci = np.cos(phi) * np.sin(beta)
     si = np.sqrt(1.0 - ci * ci) if np.iscomplexobj(ci) else np.sqrt(np.maximum(1.0 - ci * ci, 0.0))
-    inc = np.arctan2(si, ci) / deg
-    dl = np.arctan2(np.sin(phi) * np.sin(beta), np.cos(beta)) / deg
+    inc = _atan2(si, ci) / deg
+    dl = _atan2(np.sin(phi) * np.sin(beta), np.cos(beta)) / deg
     raan = np.asarray(inertial_longitude_deg) - dl
     raan = raan - 360.0 * np.floor(np.real(raan) / 360.0)
     return {"inclination": inc, "raan": raan}
