@@ -117,12 +117,14 @@ def test_non_rotating_equatorial_in_plane_flight_is_the_2d_kernel(kick):
     assert abs(out3["final_latitude"]) < 1e-9
 
 
-def _losses(ts):
+def _losses(ts, lat0=0.0, az0=90.0, omega=OMEGA_EARTH):
     """Inertial speed balance of a flight from its time series (trapezoid rule per phase).
 
     ``d|V_I|/dt = (T d.v_I - D v_R.v_I) / m - g sin(gamma_I)``, with ``d`` the thrust
-    direction (the relative velocity turned by alpha in its vertical plane) and ``v_R``,
-    ``v_I`` the unit relative and inertial velocities. Returns (ideal = int T/m dt,
+    direction and ``v_R``, ``v_I`` the unit relative and inertial velocities. ``d`` is the
+    relative velocity turned by alpha in its vertical plane, projected (after the
+    pitch-over) on the launch plane of a site at (``lat0``, longitude 0) and azimuth
+    ``az0``, built here independently of the kernel. Returns (ideal = int T/m dt,
     losses = int [T (1 - d.v_I) + D v_R.v_I] / m + g sin(gamma_I) dt).
     """
     deg = np.pi / 180.0
@@ -132,6 +134,23 @@ def _losses(ts):
     ng = np.stack([np.cos(gam), -np.sin(gam) * np.sin(az), -np.sin(gam) * np.cos(az)], 1)
     vi = np.stack([np.sin(gi), np.cos(gi) * np.sin(ai), np.cos(gi) * np.cos(ai)], 1)
     d = np.cos(alpha)[:, None] * vr + np.sin(alpha)[:, None] * ng
+    # the launch plane's inertial normal: r_site x (horizontal unit vector of az0)
+    la, a0 = np.radians(lat0), np.radians(az0)
+    up0 = np.array([np.cos(la), 0.0, np.sin(la)])
+    u0 = np.sin(a0) * np.array([0.0, 1.0, 0.0]) + np.cos(a0) * np.array(
+        [-np.sin(la), 0.0, np.cos(la)]
+    )
+    n = np.cross(up0, u0)
+    n /= np.linalg.norm(n)
+    lat = ts["latitude"] * deg
+    lon = ts["longitude"] * deg + omega * ts["t"]
+    up = np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], 1)
+    east = np.stack([-np.sin(lon), np.cos(lon), np.zeros_like(lon)], 1)
+    north = np.cross(up, east)
+    nl = np.stack([up @ n, east @ n, north @ n], 1)
+    dp = d - np.sum(d * nl, 1)[:, None] * nl
+    dp /= np.linalg.norm(dp, axis=1)[:, None]
+    d = np.where((ts["phase"] <= 1)[:, None], d, dp)  # heading held through the pitch-over
     g = MU_EARTH / (R_EARTH + ts["h"]) ** 2
     m = ts["mass"]
     ideal_rate = ts["thrust"] / m
@@ -146,15 +165,26 @@ def _losses(ts):
     return ideal, loss
 
 
+FINE = (60, 400, 600, 40, 600, 400, 400)  # fine steps: the quadrature of the balance
+
+
+@pytest.mark.parametrize("lat, az", [(0.0, 90.0), (34.7, 191.53), (5.2, 356.5), (-2.3, 45.0)])
+def test_inertial_speed_follows_the_inertial_balance(lat, az):
+    # the kernel integrates relative-frame equations; the inertial speed it reports must
+    # obey the inertial-frame balance of thrust, drag and gravity
+    out, ts = simulate3d(table6_inputs(), latitude=lat, azimuth=az, steps=FINE, record=True)
+    ideal, loss = _losses(ts, lat, az)
+    gain = out["final_velocity"] - ts["inertial_velocity"][0]
+    assert gain == pytest.approx(ideal - loss, abs=1.0)
+
+
 def test_eastward_equatorial_rotation_gain_is_omega_r_less_the_change_of_losses():
     inp = table6_inputs()
-    steps = (60, 400, 600, 40, 600, 400, 400)  # fine steps: the quadrature of the balance
     res = {}
     for rot in (False, True):
-        out, ts = simulate3d(inp, azimuth=90.0, rotation=rot, steps=steps, record=True)
-        ideal, loss = _losses(ts)
+        out, ts = simulate3d(inp, azimuth=90.0, rotation=rot, steps=FINE, record=True)
+        ideal, loss = _losses(ts, omega=OMEGA_EARTH if rot else 0.0)
         gain = out["final_velocity"] - ts["inertial_velocity"][0]
-        # the kernel's inertial speed follows the inertial speed balance
         assert gain == pytest.approx(ideal - loss, abs=1.0)
         res[rot] = (out["final_velocity"], ideal, loss)
     dv = res[True][0] - res[False][0]
