@@ -593,6 +593,65 @@ def _check_choice(name: str, value: str, choices: Mapping[str, int]) -> int:
     return choices[value]
 
 
+def kernel_arguments(
+    inputs: Mapping[str, Any],
+    mach: Sequence[float],
+    alpha_deg: Sequence[float],
+    atmosphere: str,
+    gravity: str,
+    aerodynamics: bool,
+    kick_steering: str,
+    fairing_jettison: str,
+    steps: Sequence[int],
+) -> tuple:
+    """The arguments of :func:`simulate_kernel` before ``record``, from named inputs.
+
+    Shared by :func:`simulate` and the 3-D kernel's wrapper
+    (:func:`slv_mdao.trajectory.kernel3d.simulate3d`), whose compiled kernel takes the same
+    leading arguments. Parameters as :func:`simulate`.
+    """
+    val = {k: float(np.asarray(inputs.get(k, d[0])).ravel()[0]) for k, d in SCALAR_INPUTS.items()}
+    mach_grid = np.ascontiguousarray(mach, dtype=float)
+    alpha_grid = np.radians(np.ascontiguousarray(alpha_deg, dtype=float))
+    nm, na = mach_grid.size, alpha_grid.size
+    cd = np.ascontiguousarray(np.asarray(inputs["CD"], dtype=float).reshape(3, 2, nm, na))
+    cl = np.ascontiguousarray(np.asarray(inputs["CL"], dtype=float).reshape(3, nm, na))
+    sref = np.ascontiguousarray(np.asarray(inputs["reference_area"], dtype=float).reshape(3))
+
+    def stage(field: str) -> np.ndarray:
+        return np.array([val[f"stage{i}_{field}"] for i in (1, 2, 3)])
+
+    steps_arr = np.asarray(steps, dtype=np.int64)
+    if steps_arr.shape != (7,):
+        raise ValueError("steps must hold 7 integers (one per phase)")
+    return (
+        stage("gross_mass"),
+        stage("propellant_mass"),
+        stage("thrust"),
+        stage("burn_time"),
+        stage("exit_area"),
+        val["upper_mass"],
+        val["fairing_mass"],
+        val["vertical_time"],
+        val["pitchover_end_time"],
+        val["coast1_time"],
+        val["coast2_time"],
+        np.radians(val["alpha_max"]),
+        val["maneuver_param"],
+        mach_grid,
+        alpha_grid,
+        cd,
+        cl,
+        sref,
+        _check_choice("atmosphere", atmosphere, MODEL_CODES),
+        _check_choice("gravity", gravity, GRAVITY_CODES),
+        bool(aerodynamics),
+        _check_choice("kick_steering", kick_steering, KICK_CODES),
+        _check_choice("fairing_jettison", fairing_jettison, FAIRING_CODES),
+        steps_arr,
+    )
+
+
 def simulate(
     inputs: Mapping[str, Any],
     *,
@@ -627,45 +686,18 @@ def simulate(
         ``None`` unless ``record``; else a dict of arrays keyed by ``TIMESERIES_NAMES``
         (``gamma``, ``alpha`` and ``range_angle`` in degrees, the rest SI).
     """
-    val = {k: float(np.asarray(inputs.get(k, d[0])).ravel()[0]) for k, d in SCALAR_INPUTS.items()}
-    mach_grid = np.ascontiguousarray(mach, dtype=float)
-    alpha_grid = np.radians(np.ascontiguousarray(alpha_deg, dtype=float))
-    nm, na = mach_grid.size, alpha_grid.size
-    cd = np.ascontiguousarray(np.asarray(inputs["CD"], dtype=float).reshape(3, 2, nm, na))
-    cl = np.ascontiguousarray(np.asarray(inputs["CL"], dtype=float).reshape(3, nm, na))
-    sref = np.ascontiguousarray(np.asarray(inputs["reference_area"], dtype=float).reshape(3))
-
-    def stage(field: str) -> np.ndarray:
-        return np.array([val[f"stage{i}_{field}"] for i in (1, 2, 3)])
-
-    steps_arr = np.asarray(steps, dtype=np.int64)
-    if steps_arr.shape != (7,):
-        raise ValueError("steps must hold 7 integers (one per phase)")
     out, ts = simulate_kernel(
-        stage("gross_mass"),
-        stage("propellant_mass"),
-        stage("thrust"),
-        stage("burn_time"),
-        stage("exit_area"),
-        val["upper_mass"],
-        val["fairing_mass"],
-        val["vertical_time"],
-        val["pitchover_end_time"],
-        val["coast1_time"],
-        val["coast2_time"],
-        np.radians(val["alpha_max"]),
-        val["maneuver_param"],
-        mach_grid,
-        alpha_grid,
-        cd,
-        cl,
-        sref,
-        _check_choice("atmosphere", atmosphere, MODEL_CODES),
-        _check_choice("gravity", gravity, GRAVITY_CODES),
-        bool(aerodynamics),
-        _check_choice("kick_steering", kick_steering, KICK_CODES),
-        _check_choice("fairing_jettison", fairing_jettison, FAIRING_CODES),
-        steps_arr,
+        *kernel_arguments(
+            inputs,
+            mach,
+            alpha_deg,
+            atmosphere,
+            gravity,
+            aerodynamics,
+            kick_steering,
+            fairing_jettison,
+            steps,
+        ),
         bool(record),
     )
     outputs = {name: float(out[i]) for i, name in enumerate(OUTPUT_NAMES)}

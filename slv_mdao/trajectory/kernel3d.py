@@ -81,16 +81,12 @@ import numpy as np
 
 from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
 from slv_mdao.data.earth import G0, J2_EARTH, MU_EARTH, OMEGA_EARTH, R_EARTH, R_EQUATOR
-from slv_mdao.trajectory.atmosphere import MODEL_CODES, properties
+from slv_mdao.trajectory.atmosphere import properties
 from slv_mdao.trajectory.kernel import (
     DEFAULT_STEPS,
-    FAIRING_CODES,
-    GRAVITY_CODES,
     H_DIVERGED,
-    KICK_CODES,
     OUTPUT_NAMES,
     PENALTY,
-    SCALAR_INPUTS,
     ST_DIVERGED,
     ST_GROUND,
     ST_LIFTOFF,
@@ -101,9 +97,9 @@ from slv_mdao.trajectory.kernel import (
     TIMESERIES_NAMES,
     V_DIVERGED,
     _bilinear,
-    _check_choice,
     _gravity,
     _locate,
+    kernel_arguments,
 )
 from slv_mdao.trajectory.pitch_program import pitch_program
 
@@ -780,45 +776,18 @@ def simulate3d(
         ``None`` unless ``record``; else arrays keyed by :data:`TIMESERIES_NAMES_3D`
         (angles in degrees, the rest SI).
     """
-    val = {k: float(np.asarray(inputs.get(k, d[0])).ravel()[0]) for k, d in SCALAR_INPUTS.items()}
-    mach_grid = np.ascontiguousarray(mach, dtype=float)
-    alpha_grid = np.radians(np.ascontiguousarray(alpha_deg, dtype=float))
-    nm, na = mach_grid.size, alpha_grid.size
-    cd = np.ascontiguousarray(np.asarray(inputs["CD"], dtype=float).reshape(3, 2, nm, na))
-    cl = np.ascontiguousarray(np.asarray(inputs["CL"], dtype=float).reshape(3, nm, na))
-    sref = np.ascontiguousarray(np.asarray(inputs["reference_area"], dtype=float).reshape(3))
-
-    def stage(field: str) -> np.ndarray:
-        return np.array([val[f"stage{i}_{field}"] for i in (1, 2, 3)])
-
-    steps_arr = np.asarray(steps, dtype=np.int64)
-    if steps_arr.shape != (7,):
-        raise ValueError("steps must hold 7 integers (one per phase)")
     out, ts = simulate_kernel3d(
-        stage("gross_mass"),
-        stage("propellant_mass"),
-        stage("thrust"),
-        stage("burn_time"),
-        stage("exit_area"),
-        val["upper_mass"],
-        val["fairing_mass"],
-        val["vertical_time"],
-        val["pitchover_end_time"],
-        val["coast1_time"],
-        val["coast2_time"],
-        np.radians(val["alpha_max"]),
-        val["maneuver_param"],
-        mach_grid,
-        alpha_grid,
-        cd,
-        cl,
-        sref,
-        _check_choice("atmosphere", atmosphere, MODEL_CODES),
-        _check_choice("gravity", gravity, GRAVITY_CODES),
-        bool(aerodynamics),
-        _check_choice("kick_steering", kick_steering, KICK_CODES),
-        _check_choice("fairing_jettison", fairing_jettison, FAIRING_CODES),
-        steps_arr,
+        *kernel_arguments(
+            inputs,
+            mach,
+            alpha_deg,
+            atmosphere,
+            gravity,
+            aerodynamics,
+            kick_steering,
+            fairing_jettison,
+            steps,
+        ),
         bool(record),
         float(np.radians(latitude)),
         float(np.radians(longitude)),
