@@ -582,6 +582,10 @@ def rank_recording_files(path: str | Path) -> tuple[list[Path], Path]:
     return parts, Path(f"{path}_meta")
 
 
+#: The schema statements a per-rank recorder file may hold: tables and indexes.
+_SCHEMA_STATEMENT = re.compile(r"\s*CREATE\s+(TABLE|(UNIQUE\s+)?INDEX)\s", re.IGNORECASE)
+
+
 def merge_rank_recordings(path: str | Path) -> int:
     """Merge the per-rank files of a recorder into one file at ``path``, as a serial run's.
 
@@ -618,6 +622,11 @@ def merge_rank_recordings(path: str | Path) -> int:
                         "SELECT sql FROM sqlite_master WHERE sql IS NOT NULL ORDER BY rowid"
                     )
                 ]
+                # the statements are copied from a file of the run folder: tables and
+                # indexes only (a trigger or view would act on the merged file)
+                for sql in schema:
+                    if not _SCHEMA_STATEMENT.match(sql):
+                        raise ValueError(f"{part}: unexpected schema statement {sql[:60]!r}")
             for table in ("system_iterations", "solver_iterations", "problem_cases"):
                 if conn.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]:  # noqa: S608
                     raise ValueError(f"{part} holds {table}: only driver cases are merged")

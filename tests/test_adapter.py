@@ -491,6 +491,22 @@ def test_merge_rank_recordings_refuses_other_layouts(small_run_dir, tmp_path):
     assert not dst.exists()
 
 
+def test_merge_rank_recordings_refuses_a_trigger_in_a_rank_file(small_run_dir, tmp_path):
+    """A rank file's schema is copied into the merged file: tables and indexes only."""
+    dst = tmp_path / "cases.sqlite"
+    _split_like_ranks(small_run_dir / "cases.sqlite", dst)
+    conn = sqlite3.connect(str(tmp_path / "cases.sqlite_0"))
+    conn.execute(
+        "CREATE TRIGGER t AFTER INSERT ON driver_iterations BEGIN "
+        "DELETE FROM driver_iterations; END"
+    )
+    conn.commit()
+    conn.close()
+    with pytest.raises(ValueError, match="unexpected schema statement 'CREATE TRIGGER"):
+        adapter.merge_rank_recordings(dst)
+    assert not dst.exists()
+
+
 def test_merge_rank_recordings_keeps_the_unbroken_run_of_cases(small_run_dir, tmp_path):
     """A rank killed one case behind the other: the cases past the gap are dropped."""
     src = small_run_dir / "cases.sqlite"
