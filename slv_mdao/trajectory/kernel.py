@@ -249,6 +249,55 @@ def _evaluate(
 
 
 @numba.njit(cache=True)
+def phase_plan(burn: np.ndarray, prop: np.ndarray, gross: np.ndarray, t_v, t_m, t_c1, t_c2, a_m):
+    """Clipped timing and per-stage mass flow of the seven phases (both kernels).
+
+    Shared by :func:`simulate_kernel` and the 3-D kernel, so that both fly the same phases.
+
+    Returns (durations (7), tb (3), mdot (3), inert (3), t_v, t_m, status bits).
+    """
+    status = 0
+    tb = np.empty(3)
+    mdot = np.empty(3)
+    inert = np.empty(3)
+    for i in range(3):
+        tb[i] = burn[i]
+        if not tb[i] > 1e-3:
+            tb[i] = 1e-3
+            status |= ST_TIMING
+        mdot[i] = prop[i] / tb[i]
+        inert[i] = gross[i] - prop[i]
+        if inert[i] < 0.0 or prop[i] < 0.0:
+            status |= ST_MASS
+    tv = t_v
+    tm = t_m
+    if not tv >= 0.0:
+        tv = 0.0
+        status |= ST_TIMING
+    if tv > tb[0]:
+        tv = tb[0]
+        status |= ST_TIMING
+    if not tm >= tv:
+        tm = tv
+        status |= ST_TIMING
+    if tm > tb[0] * (1.0 + 1e-12):
+        status |= ST_TIMING
+    tm = min(tm, tb[0])
+    c1 = t_c1
+    c2 = t_c2
+    if not c1 >= 0.0:
+        c1 = 0.0
+        status |= ST_TIMING
+    if not c2 >= 0.0:
+        c2 = 0.0
+        status |= ST_TIMING
+    if not a_m > 0.0:
+        status |= ST_TIMING
+    durations = np.array([tv, tm - tv, tb[0] - tm, c1, tb[1], c2, tb[2]])
+    return durations, tb, mdot, inert, tv, tm, status
+
+
+@numba.njit(cache=True)
 def simulate_kernel(
     gross: np.ndarray,
     prop: np.ndarray,
@@ -323,44 +372,10 @@ def simulate_kernel(
         nrow += max(steps[k], 1) + 1
     ts = np.zeros((nrow if record else 0, 15))
 
-    tb = np.empty(3)
-    mdot = np.empty(3)
-    inert = np.empty(3)
-    for i in range(3):
-        tb[i] = burn[i]
-        if not tb[i] > 1e-3:
-            tb[i] = 1e-3
-            status |= ST_TIMING
-        mdot[i] = prop[i] / tb[i]
-        inert[i] = gross[i] - prop[i]
-        if inert[i] < 0.0 or prop[i] < 0.0:
-            status |= ST_MASS
-    tv = t_v
-    tm = t_m
-    if not tv >= 0.0:
-        tv = 0.0
-        status |= ST_TIMING
-    if tv > tb[0]:
-        tv = tb[0]
-        status |= ST_TIMING
-    if not tm >= tv:
-        tm = tv
-        status |= ST_TIMING
-    if tm > tb[0] * (1.0 + 1e-12):
-        status |= ST_TIMING
-    tm = min(tm, tb[0])
-    c1 = t_c1
-    c2 = t_c2
-    if not c1 >= 0.0:
-        c1 = 0.0
-        status |= ST_TIMING
-    if not c2 >= 0.0:
-        c2 = 0.0
-        status |= ST_TIMING
-    if not a_m > 0.0:
-        status |= ST_TIMING
-
-    durations = np.array([tv, tm - tv, tb[0] - tm, c1, tb[1], c2, tb[2]])
+    durations, tb, mdot, inert, tv, tm, plan_status = phase_plan(
+        burn, prop, gross, t_v, t_m, t_c1, t_c2, a_m
+    )
+    status |= plan_status
     stage_of = np.array([0, 0, 0, -1, 1, -1, 2])
     mode_of = np.array([0, 1, 0, 0, 0, 0, 2 if kick_mode == 0 else 0])
 

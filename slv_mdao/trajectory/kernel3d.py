@@ -93,13 +93,13 @@ from slv_mdao.trajectory.kernel import (
     ST_MASS,
     ST_NAN,
     ST_STALL,
-    ST_TIMING,
     TIMESERIES_NAMES,
     V_DIVERGED,
     _bilinear,
     _gravity,
     _locate,
     kernel_arguments,
+    phase_plan,
 )
 from slv_mdao.trajectory.pitch_program import pitch_program
 
@@ -419,53 +419,6 @@ def coast(
             x[j] += dt / 6.0 * (K[0, j] + 2.0 * K[1, j] + 2.0 * K[2, j] + K[3, j])
         out[k + 1] = x
     return out
-
-
-@numba.njit(cache=True)
-def phase_plan(burn: np.ndarray, prop: np.ndarray, gross: np.ndarray, t_v, t_m, t_c1, t_c2, a_m):
-    """Clipped timing and per-stage mass flow of the seven phases (the 2-D kernel's rules).
-
-    Returns (durations (7), tb (3), mdot (3), inert (3), t_v, t_m, status bits).
-    """
-    status = 0
-    tb = np.empty(3)
-    mdot = np.empty(3)
-    inert = np.empty(3)
-    for i in range(3):
-        tb[i] = burn[i]
-        if not tb[i] > 1e-3:
-            tb[i] = 1e-3
-            status |= ST_TIMING
-        mdot[i] = prop[i] / tb[i]
-        inert[i] = gross[i] - prop[i]
-        if inert[i] < 0.0 or prop[i] < 0.0:
-            status |= ST_MASS
-    tv = t_v
-    tm = t_m
-    if not tv >= 0.0:
-        tv = 0.0
-        status |= ST_TIMING
-    if tv > tb[0]:
-        tv = tb[0]
-        status |= ST_TIMING
-    if not tm >= tv:
-        tm = tv
-        status |= ST_TIMING
-    if tm > tb[0] * (1.0 + 1e-12):
-        status |= ST_TIMING
-    tm = min(tm, tb[0])
-    c1 = t_c1
-    c2 = t_c2
-    if not c1 >= 0.0:
-        c1 = 0.0
-        status |= ST_TIMING
-    if not c2 >= 0.0:
-        c2 = 0.0
-        status |= ST_TIMING
-    if not a_m > 0.0:
-        status |= ST_TIMING
-    durations = np.array([tv, tm - tv, tb[0] - tm, c1, tb[1], c2, tb[2]])
-    return durations, tb, mdot, inert, tv, tm, status
 
 
 @numba.njit(cache=True)
