@@ -220,6 +220,19 @@ class TrajectoryComp(om.ExplicitComponent):
         opt = self.options
         names = list(SCALAR_INPUTS) + ["CD", "CL", "reference_area"]
         values = {k: inputs[k] for k in names if not isinstance(inputs, Mapping) or k in inputs}
+        common = {
+            key: opt[key]
+            for key in (
+                "mach",
+                "alpha_deg",
+                "atmosphere",
+                "gravity",
+                "aerodynamics",
+                "kick_steering",
+                "fairing_jettison",
+                "steps",
+            )
+        }
         if opt["earth"] == "rotating-3d":
             site = opt["site"]
             return simulate3d(
@@ -229,28 +242,10 @@ class TrajectoryComp(om.ExplicitComponent):
                 site_altitude=site.get("altitude", 0.0),
                 azimuth=site["launch_azimuth"],
                 j2=opt["j2"],
-                mach=opt["mach"],
-                alpha_deg=opt["alpha_deg"],
-                atmosphere=opt["atmosphere"],
-                gravity=opt["gravity"],
-                aerodynamics=opt["aerodynamics"],
-                kick_steering=opt["kick_steering"],
-                fairing_jettison=opt["fairing_jettison"],
-                steps=opt["steps"],
                 record=record,
+                **common,
             )
-        return simulate(
-            values,
-            mach=opt["mach"],
-            alpha_deg=opt["alpha_deg"],
-            atmosphere=opt["atmosphere"],
-            gravity=opt["gravity"],
-            aerodynamics=opt["aerodynamics"],
-            kick_steering=opt["kick_steering"],
-            fairing_jettison=opt["fairing_jettison"],
-            steps=opt["steps"],
-            record=record,
-        )
+        return simulate(values, record=record, **common)
 
     def compute(self, inputs, outputs) -> None:
         """Fly the trajectory and write the summary outputs."""

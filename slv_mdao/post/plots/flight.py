@@ -223,20 +223,7 @@ def plot_ground_track(ts: Mapping[str, np.ndarray], title: str | None = None) ->
     ax = fig.subplots()
     ax.plot(lon, lat, color="tab:blue", lw=1.5, gid=DATA_GID)
     ax.plot(lon[0], lat[0], "k^", ms=8, gid="site", label="launch site")
-    phase = np.asarray(ts["phase"]).astype(int)
-    markers = "os^vDP*"
-    for j, (k, ts_k) in enumerate(phase_starts(ts)):
-        i = int(np.flatnonzero(phase == k)[0])
-        ax.plot(
-            lon[i],
-            lat[i],
-            markers[j % len(markers)],
-            ms=5,
-            ls="none",
-            color=f"C{j + 1}",
-            gid=PHASE_GID,
-            label=f"{PHASES[k][0]} starts, {ts_k:.1f} s",
-        )
+    _phase_markers(ax, lon, lat, ts, phase_starts(ts))
     ax.plot(lon[-1], lat[-1], "r*", ms=10, gid=DATA_GID, label="injection")
     ax.set_xlabel("longitude (deg, east positive)")
     ax.set_ylabel("latitude (deg)")
@@ -246,6 +233,24 @@ def plot_ground_track(ts: Mapping[str, np.ndarray], title: str | None = None) ->
     if title:
         fig.suptitle(title)
     return fig
+
+
+def _phase_markers(ax, x: np.ndarray, y: np.ndarray, ts: Mapping[str, np.ndarray], starts) -> None:
+    """A marker where each phase of ``starts`` begins, at the points ``(x, y)`` of ``ts``."""
+    phase = np.asarray(ts["phase"]).astype(int)
+    markers = "os^vDP*"
+    for j, (k, ts_k) in enumerate(starts):
+        i = int(np.flatnonzero(phase == k)[0])
+        ax.plot(
+            x[i],
+            y[i],
+            markers[j % len(markers)],
+            ms=5,
+            ls="none",
+            color=f"C{j + 1}",
+            gid=PHASE_GID,
+            label=f"{PHASES[k][0]} starts, {ts_k:.1f} s",
+        )
 
 
 def _draw_limits(panels: dict, lim: dict) -> None:
@@ -271,20 +276,7 @@ def _ground_track(ax, ts: Mapping[str, np.ndarray], starts: list, lim: dict) -> 
     ground = np.radians(np.asarray(ts["range_angle"], dtype=float)) * R_EARTH / 1e3
     h_km = np.asarray(ts["h"]) / 1e3
     ax.plot(ground, h_km, color="tab:blue", lw=1.5, gid=DATA_GID)
-    phase = np.asarray(ts["phase"]).astype(int)
-    markers = "os^vDP*"
-    for j, (k, ts_k) in enumerate(starts):
-        i = int(np.flatnonzero(phase == k)[0])
-        ax.plot(
-            ground[i],
-            h_km[i],
-            markers[j % len(markers)],
-            ms=5,
-            ls="none",
-            color=f"C{j + 1}",
-            gid=PHASE_GID,
-            label=f"{PHASES[k][0]} starts, {ts_k:.1f} s",
-        )
+    _phase_markers(ax, ground, h_km, ts, starts)
     if starts:
         ax.legend(loc="lower right", fontsize=7, title="phase starts", title_fontsize=7)
     for c in CONSTRAINT_TABLE:
