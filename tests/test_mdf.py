@@ -26,6 +26,21 @@ def test_every_variable_has_units_and_desc(paper_eval):
         assert (prom[0]["units"] is not None) == (name != "CD"), name
 
 
+def test_every_variable_has_units_and_desc_over_the_rotating_earth():
+    """The 3-D flight's extra outputs (site, headings, orbit plane) carry a desc too."""
+    from slv_mdao.case import load_case
+    from slv_mdao.testing import CASES_DIR
+
+    prob = build_problem(load_case(CASES_DIR / "alcantara_600km_equatorial.toml"))
+    prob.final_setup()
+    meta = prob.model.get_io_metadata(iotypes=("input", "output"), metadata_keys=["units", "desc"])
+    missing_desc = [n for n, m in meta.items() if not m["desc"] and "_auto_ivc" not in n]
+    assert not missing_desc
+    units = {m["prom_name"]: m["units"] for m in meta.values()}
+    for name in ("inclination", "final_velocity", "final_flight_path_angle"):
+        assert units.get(name) is not None, name
+
+
 def test_parameters_are_free_inputs(paper_eval, paper_case):
     prob, _ = paper_eval
     free = free_inputs(prob)
