@@ -31,6 +31,7 @@ SqliteRecorder's per-rank files        :func:`merge_rank_recordings`
 pymooDriver's ``name__i`` variables    :func:`pymoo_variable_name`
 SqliteRecorder's table layout          :func:`read_driver_cases`
 the ``_auto_ivc.`` source prefix       :func:`is_automatic_ivc_output`
+``Vector._views`` (name lookups)       :func:`variable_views`
 =====================================  ==========================================
 """
 
@@ -124,6 +125,65 @@ def exclude_from_check_partials(component: om.ExplicitComponent) -> None:
     enclosing group's finite difference is reported with empty or zero partials.
     """
     component._no_check_partials = True
+
+
+class VariableViews:
+    """A component's variables by relative name, as array views into its vector's data.
+
+    ``views[name]`` is the variable's value (an array view, as ``vector[name]`` returns it
+    for a non-scalar variable); ``views[name] = value`` writes in place, as
+    ``vector[name] = value`` does. It skips the per-access name resolution of OpenMDAO's
+    ``Vector.__getitem__``/``__setitem__`` (about 3 microseconds a call, 200 calls an
+    evaluation); see :func:`variable_views`.
+    """
+
+    __slots__ = ("_views",)
+
+    def __init__(self, views: dict[str, np.ndarray]) -> None:
+        self._views = views
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._views[name]
+
+    def __setitem__(self, name: str, value: Any) -> None:
+        self._views[name][...] = value
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._views
+
+
+def variable_views(component: om.ExplicitComponent, vector: Any) -> VariableViews:
+    """:class:`VariableViews` of one of ``component``'s vectors (inputs or outputs).
+
+    Built from public API (``Vector.asarray`` and ``Vector.ranges``) and cached on the
+    component, keyed by the vector object and the dtype ``asarray`` returns: float in normal
+    runs, complex under complex step (when the vector is allocated complex). A new vector
+    (after a new setup) or the other mode builds new views. Not a private call, but a fact
+    of OpenMDAO's layout that no public document states: a component's vectors keep one
+    data array from setup on (``asarray`` returns it, or its real part, every time), and
+    ``ranges`` gives each variable's slice of it by absolute name; ``tests/test_adapter.py``
+    checks both. Scalar (shape ``()``) variables are refused: ``vector[name]`` returns a
+    Python float for them.
+    """
+    arr = vector.asarray()
+    cache = component.__dict__.setdefault("_slv_variable_views", {})
+    key = (id(vector), arr.dtype.char)
+    hit = cache.get(key)
+    if hit is not None and hit[0] is vector:
+        return hit[1]
+    plen = len(component.pathname) + 1 if component.pathname else 0
+    views = {}
+    for abs_name, start, stop in vector.ranges():
+        shape = vector.get_info(abs_name).shape
+        if shape == ():
+            raise TypeError(f"{component.msginfo}: scalar variable {abs_name!r} has no view")
+        view = arr[start:stop].reshape(shape)
+        if not np.shares_memory(view, arr):  # a reshape that copied would lose every write
+            raise TypeError(f"{component.msginfo}: {abs_name!r} has no view into its vector")
+        views[abs_name[plen:]] = view
+    out = VariableViews(views)
+    cache[key] = (vector, out)
+    return out
 
 
 def problem_of(driver: om.Driver) -> om.Problem:

@@ -53,19 +53,29 @@ def is_feasible(g: Mapping[str, float] | Iterable[float]) -> bool:
     return max_violation(g) <= FEASIBILITY_TOL
 
 
+def ranking_key(objective: float, g) -> tuple[int, float, float]:
+    """Sort key of a design: smaller is better, as :func:`better` compares designs.
+
+    ``(0, 0, objective)`` for a feasible design, ``(1, violation, objective)`` for an
+    infeasible one, a non-finite objective counted as ``inf``. Computed once per design, it
+    lets the driver compare each new evaluation with its incumbent without re-checking the
+    incumbent's constraints.
+    """
+    arr = _values(g)
+    obj = objective if math.isfinite(objective) else math.inf
+    if not np.all(np.isfinite(arr)):
+        return (1, math.inf, obj)
+    if not arr.size or float(np.max(arr)) <= FEASIBILITY_TOL:
+        return (0, 0.0, obj)
+    return (1, float(np.sum(np.maximum(arr - FEASIBILITY_TOL, 0.0))), obj)
+
+
 def better(objective: float, g, best_objective: float, best_g) -> bool:
     """Whether a design (objective, g) is better than the best so far.
 
     Feasible beats infeasible; between feasible designs the smaller objective wins, between
     infeasible ones the smaller :func:`violation` (then the smaller objective). Ties keep
-    the earlier design. A non-finite objective never wins over a finite one.
+    the earlier design. A non-finite objective never wins over a finite one. The order is
+    that of :func:`ranking_key`.
     """
-    fa, fb = is_feasible(g), is_feasible(best_g)
-    if fa != fb:
-        return fa
-    oa = objective if math.isfinite(objective) else math.inf
-    ob = best_objective if math.isfinite(best_objective) else math.inf
-    if fa:
-        return oa < ob
-    va, vb = violation(g), violation(best_g)
-    return (va, oa) < (vb, ob)
+    return ranking_key(objective, g) < ranking_key(best_objective, best_g)

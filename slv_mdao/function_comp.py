@@ -14,6 +14,8 @@ from collections.abc import Callable, Mapping
 import numpy as np
 import openmdao.api as om
 
+from slv_mdao.adapter import variable_views
+
 
 def check_partials_options(default) -> dict:
     """How ``check_partials`` checks the partials with respect to an input of default ``default``.
@@ -117,9 +119,21 @@ class FunctionComp(CheckedComponent):
             for of in self.OUTPUTS:
                 self.declare_partials(of, list(self.DEPENDENCIES.get(of, self.INPUTS)), method="cs")
 
+    def _arguments(self, inputs) -> list:
+        """The function's arguments: numpy scalars for the (1,)-shaped inputs.
+
+        numpy's ufuncs on a 1-element array cost about as much as on a 1,000-element one
+        (0.5-1 microsecond of dispatch each); on a numpy scalar they take a tenth of that,
+        and these functions chain a hundred of them. A scalar keeps the vector's dtype
+        (float, or complex under complex step).
+        """
+        views = variable_views(self, inputs)
+        return [v[0] if v.shape == (1,) else v for v in map(views.__getitem__, self.INPUTS)]
+
     def compute(self, inputs, outputs):
         """Compute the outputs from the inputs."""
-        res = self.function(*(inputs[name] for name in self.INPUTS))
+        res = self.function(*self._arguments(inputs))
+        outputs = variable_views(self, outputs)
         for name in self.OUTPUTS:
             outputs[name] = res[name]
 
@@ -127,6 +141,6 @@ class FunctionComp(CheckedComponent):
         """Analytic partials from ``derivatives`` (nothing to do for complex step)."""
         if self.derivatives is None:
             return
-        jac = self.derivatives(*(inputs[name] for name in self.INPUTS))
+        jac = self.derivatives(*self._arguments(inputs))
         for key in self._partial_keys:
             partials[key] = jac[key]

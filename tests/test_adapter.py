@@ -520,3 +520,45 @@ def test_merge_rank_recordings_keeps_the_unbroken_run_of_cases(small_run_dir, tm
     k = int(gone.rsplit("|", 1)[1])
     assert adapter.merge_rank_recordings(dst) == k
     assert adapter.read_driver_cases(dst) == adapter.read_driver_cases(src)[:k]
+
+
+def test_variable_views_read_and_write_the_vectors_data():
+    """``variable_views``: the views are the vector's data (real and complex step), and a
+    new setup gets new views. Fails loudly if OpenMDAO stops keeping one data array per
+    vector or ``ranges`` stops naming variables by absolute name."""
+    import numpy as np
+    import openmdao.api as om
+
+    from slv_mdao.adapter import variable_views
+
+    class Comp(om.ExplicitComponent):
+        def setup(self):
+            self.add_input("x", val=np.ones(3))
+            self.add_input("y", val=2.0)
+            self.add_output("z", val=np.zeros((2, 3)))
+            self.declare_partials("z", ["x", "y"], method="cs")
+
+        def compute(self, inputs, outputs):
+            i, o = variable_views(self, inputs), variable_views(self, outputs)
+            assert np.shares_memory(i["x"], inputs.asarray())
+            o["z"] = np.vstack([i["x"] * i["y"], i["x"] ** 2])
+
+    prob = om.Problem()
+    prob.model.add_subsystem("c", Comp(), promotes=["*"])
+    prob.setup(force_alloc_complex=True)
+    prob.set_val("x", [1.0, 2.0, 3.0])
+    prob.set_val("y", 3.0)
+    prob.run_model()
+    assert np.array_equal(prob.get_val("z"), [[3.0, 6.0, 9.0], [1.0, 4.0, 9.0]])
+    prob.set_val("y", 4.0)  # the cached views see the new value
+    prob.run_model()
+    assert np.array_equal(prob.get_val("z")[0], [4.0, 8.0, 12.0])
+    data = prob.check_partials(method="cs", out_stream=None)  # complex views
+    assert abs(data["c"]["z", "y"]["J_fwd"].ravel() - [1, 2, 3, 0, 0, 0]).max() < 1e-12
+    comp = prob.model.c
+    assert len(comp._slv_variable_views) >= 3  # inputs and outputs, real and complex
+    prob.setup(force_alloc_complex=True)  # a new setup: new vectors, new views
+    prob.set_val("x", [2.0, 2.0, 2.0])
+    prob.set_val("y", 1.0)
+    prob.run_model()
+    assert np.array_equal(prob.get_val("z")[1], [4.0, 4.0, 4.0])

@@ -6,6 +6,7 @@ Which constraints, their quantities, limits and normalized forms: the table of
 
 from __future__ import annotations
 
+from slv_mdao.adapter import variable_views
 from slv_mdao.data.constraints import (
     BY_OUTPUT,
     CONSTRAINT_TABLE,
@@ -82,6 +83,7 @@ class ConstraintsComp(CheckedComponent):
 
     def compute(self, inputs, outputs):
         """G of every active constraint."""
+        inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
         for c in self._specs:
             outputs[c.output] = margin(
                 c,

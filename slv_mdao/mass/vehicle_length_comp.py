@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from slv_mdao.adapter import variable_views
 from slv_mdao.data.geometry import PAYLOAD_SECTION_LENGTH
 from slv_mdao.function_comp import CheckedComponent
 
@@ -85,6 +86,7 @@ class VehicleLengthComp(CheckedComponent):
 
     def compute(self, inputs, outputs):
         """Compute the outputs from the inputs."""
+        inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
         l3 = (
             inputs["motor_length"]
             + 2.0 * inputs["dome_height"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from slv_mdao.adapter import variable_views
 from slv_mdao.function_comp import CheckedComponent
 
 #: Inputs: name -> (default, description). All in kg.
@@ -64,6 +65,7 @@ class VehicleMassComp(CheckedComponent):
 
     def compute(self, inputs, outputs):
         """Compute the outputs from the inputs."""
+        inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
         m3 = inputs["stage3_grain_mass"] + inputs["stage3_structural_mass"]
         upper = (
             inputs["payload_mass"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from slv_mdao.adapter import variable_views
 from slv_mdao.function_comp import CheckedComponent
 
 
@@ -78,6 +79,7 @@ class CostComp(CheckedComponent):
 
     def compute(self, inputs, outputs):
         """Compute the outputs from the inputs."""
+        inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
         w = inputs["work_year_cost"]
         m = inputs["stage3_mass"]
         dev = w * inputs["dev_cer_coeff"] * m ** inputs["dev_cer_exponent"]

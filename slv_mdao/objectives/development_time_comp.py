@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from slv_mdao.adapter import variable_views
 from slv_mdao.function_comp import CheckedComponent
 from slv_mdao.smooth import smooth_max3
 
@@ -101,6 +102,7 @@ class DevelopmentTimeComp(CheckedComponent):
 
     def compute(self, inputs, outputs):
         """Compute the outputs from the inputs."""
+        inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
         t3, _ = self._stage3_time(inputs)
         outputs["stage3_development_time"] = t3
         outputs["development_time"] = (

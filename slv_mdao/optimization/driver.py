@@ -51,7 +51,7 @@ from slv_mdao.adapter import (
     problem_of,
     recorders_of,
 )
-from slv_mdao.feasibility import better
+from slv_mdao.feasibility import better, ranking_key
 from slv_mdao.optimization.runfolder import (
     RecorderFault,
     ResumeMismatch,
@@ -95,7 +95,7 @@ class RobustPymooDriver(GuardedDriverBase):
         self._eval_meta = {"success": 1, "msg": ""}
         self._response_cache: dict = {}
         self.incumbent: dict | None = None
-        self._incumbent_g: np.ndarray | None = None  # the incumbent's g, flat
+        self._incumbent_key: tuple | None = None  # the incumbent's ranking_key
         self._tracking = False
         self._con_meta: dict = {}
         #: set by ``optimize``: SIGINT/SIGTERM requests, honoured after each recorded case
@@ -144,6 +144,7 @@ class RobustPymooDriver(GuardedDriverBase):
         self.incumbent = None
         self._desvar_names = list(self.get_design_var_values())
         self._con_meta = problem_of(self).model.get_constraints()
+        self._incumbent_key = None
         self._tracking = True
         self._comm = population_comm(self)
         ppm = self.options["procs_per_model"]
@@ -314,7 +315,7 @@ class RobustPymooDriver(GuardedDriverBase):
             return
         # iter_count is 0 during the initial evaluation only (pymooDriver.run)
         if self._tracking and self.iter_count > 0:
-            self._track(objs, cons)
+            self._track(objs, cons, vals)
 
     def _replay_evaluation(self, k: int) -> None:
         """Serve recorded case ``k``: its responses, success flag and message.
@@ -358,14 +359,22 @@ class RobustPymooDriver(GuardedDriverBase):
         if self._tracking and self.iter_count > 0:
             self._track(objs, cons)
 
-    def _track(self, objs: dict, cons: dict) -> None:
-        """Keep the evaluation if it beats the incumbent (ties keep the earlier one)."""
-        obj = float(np.sum([np.sum(v) for v in objs.values()]))
-        g_arr = np.array([np.ravel(v)[0] for v in cons.values()], dtype=float)
+    def _track(self, objs: dict, cons: dict, vals: np.ndarray | None = None) -> None:
+        """Keep the evaluation if it beats the incumbent (ties keep the earlier one).
+
+        ``vals`` is the flat array of the objective then the constraints, when the caller
+        has it: with one objective entry and scalar constraints it holds the same numbers.
+        """
+        if vals is not None and len(objs) == 1 and vals.size == 1 + len(cons):
+            obj, g_arr = float(vals[0]), vals[1:]
+        else:
+            obj = float(np.sum([np.sum(v) for v in objs.values()]))
+            g_arr = np.array([np.ravel(v)[0] for v in cons.values()], dtype=float)
+        key = ranking_key(obj, g_arr)
         inc = self.incumbent
-        if inc is None or better(obj, g_arr, inc["objective"], self._incumbent_g):
+        if inc is None or key < self._incumbent_key:
             g = dict(zip(cons, g_arr.tolist(), strict=True))
-            self._incumbent_g = g_arr
+            self._incumbent_key = key
             prob = problem_of(self)
             # model values in model units: set back with prob.set_val, they reproduce the
             # evaluation bit for bit (no unit or scaling round trip)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import openmdao.api as om
 
+from slv_mdao.adapter import variable_views
+
 #: Catalog attributes exposed as outputs: name -> (attribute, units, description).
 MOTOR_OUTPUTS = {
     "grain_mass": ("grain_mass", "kg", "propellant (grain) mass of the selected motor"),
@@ -52,6 +54,7 @@ class CatalogMotorComp(om.ExplicitComponent):
 
     def compute(self, inputs, outputs, discrete_inputs, discrete_outputs):
         """Compute the outputs from the inputs."""
+        inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
         cands = self.options["candidates"]
         idx = int(discrete_inputs["motor_index"])
         if not 0 <= idx < len(cands):

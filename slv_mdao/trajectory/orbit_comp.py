@@ -9,6 +9,7 @@ Equations, assumptions and sources: :mod:`slv_mdao.trajectory.orbit` and
 
 from __future__ import annotations
 
+from slv_mdao.adapter import variable_views
 from slv_mdao.function_comp import CheckedComponent, FunctionComp
 from slv_mdao.trajectory.orbit import injection_orbit, injection_orbit_derivatives, orbit_plane
 
@@ -93,6 +94,7 @@ class OrbitPlaneComp(CheckedComponent):
 
     def compute(self, inputs, outputs) -> None:
         """Evaluate :func:`~slv_mdao.trajectory.orbit.orbit_plane`."""
+        inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
         res = orbit_plane(
             inputs["final_latitude"],
             inputs["final_inertial_azimuth"],

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import openmdao.api as om
 
-from slv_mdao.adapter import exclude_from_check_partials
+from slv_mdao.adapter import exclude_from_check_partials, variable_views
 from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
 from slv_mdao.trajectory.atmosphere import MODEL_CODES
 from slv_mdao.trajectory.kernel import (
@@ -249,6 +249,7 @@ class TrajectoryComp(om.ExplicitComponent):
 
     def compute(self, inputs, outputs) -> None:
         """Fly the trajectory and write the summary outputs."""
+        inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
         self.flights += 1
         res, _ = self._simulate(inputs, record=False)
         for name in self._output_table():
