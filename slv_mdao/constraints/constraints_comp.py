@@ -84,12 +84,12 @@ class ConstraintsComp(CheckedComponent):
     def compute(self, inputs, outputs):
         """G of every active constraint."""
         inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
-        for c in self._specs:
+        for c in self._specs:  # numpy scalars: a tenth of the ufunc cost of (1,) arrays
             outputs[c.output] = margin(
                 c,
-                inputs[c.quantity],
-                inputs[c.limit_name] if c.limit_name is not None else None,
-                inputs[c.reference] if c.reference is not None else None,
+                inputs[c.quantity][0],
+                inputs[c.limit_name][0] if c.limit_name is not None else None,
+                inputs[c.reference][0] if c.reference is not None else None,
             )
 
     def compute_partials(self, inputs, partials):

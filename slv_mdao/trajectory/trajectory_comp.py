@@ -37,6 +37,9 @@ EARTH_MODELS = ("nonrotating-2d", "rotating-3d")
 __all__ = ["TrajectoryComp", "simulate", "write_timeseries_csv"]
 
 
+#: The inputs the kernels read, in their order: the scalars, then the aero tables.
+_INPUT_NAMES = (*SCALAR_INPUTS, "CD", "CL", "reference_area")
+
 _OUTPUTS: dict[str, tuple[str | None, str]] = {
     "final_altitude": ("m", "altitude at the end of the kick (stage-3 burnout)"),
     "final_velocity": ("m/s", "inertial (= relative, non-rotating Earth) speed at the end"),
@@ -206,6 +209,7 @@ class TrajectoryComp(om.ExplicitComponent):
         )
         if self.options["earth"] == "rotating-3d" and not self.options["site"]:
             raise ValueError("earth='rotating-3d' needs a site")
+        self._output_names = tuple(self._output_table())
         for name, (units, desc) in self._output_table().items():
             self.add_output(name, val=0.0, units=units, desc=desc)
         # nothing declared, so nothing for check_partials to check
@@ -218,8 +222,11 @@ class TrajectoryComp(om.ExplicitComponent):
 
     def _simulate(self, inputs: Any, record: bool):
         opt = self.options
-        names = list(SCALAR_INPUTS) + ["CD", "CL", "reference_area"]
-        values = {k: inputs[k] for k in names if not isinstance(inputs, Mapping) or k in inputs}
+        names = _INPUT_NAMES
+        if isinstance(inputs, Mapping):  # a user's dict: the scalars it lacks take defaults
+            values = {k: inputs[k] for k in names if k in inputs}
+        else:  # the component's own inputs: all of them
+            values = {k: inputs[k] for k in names}
         common = {
             key: opt[key]
             for key in (
@@ -252,7 +259,7 @@ class TrajectoryComp(om.ExplicitComponent):
         inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
         self.flights += 1
         res, _ = self._simulate(inputs, record=False)
-        for name in self._output_table():
+        for name in self._output_names:
             outputs[name] = res[name]
 
     def timeseries(self, inputs: Any) -> dict[str, np.ndarray]:
