@@ -215,29 +215,36 @@ class PairPolishCallback(Callback):
 
         def fg(v, with_grad=False):
             key = np.asarray(v).tobytes()
-            if key in cache and (not with_grad or cache[key][2] is not None):
-                return cache[key]
-            if algorithm.evaluator.n_eval - n0 + (len(v) + 1 if with_grad else 1) > cap:
-                raise _BudgetSpentError
-            pts = [v]
+            known = cache.get(key)
+            if known is not None and (not with_grad or known[2] is not None):
+                return known
+            # the base point is evaluated once: SLSQP asks for f and g at a new point, then
+            # (if it keeps the point) for the gradient, whose differences reuse them
+            pts = [] if known is not None else [v]
             if with_grad:
                 for j in range(len(v)):
                     e = np.array(v, dtype=float)
                     h = self.step * (hi[j] - lo[j])
                     e[j] = e[j] + h if e[j] + h <= hi[j] else e[j] - h
                     pts.append(e)
-            pop = self._evaluate(algorithm, [to_x(p) for p in pts])
+            if algorithm.evaluator.n_eval - n0 + len(pts) > cap:
+                raise _BudgetSpentError
+            pop = list(self._evaluate(algorithm, [to_x(p) for p in pts]))
             for p in pop:
                 keep(p)
-            f0, g0 = pop[0].F[0], -pop[0].G
+            if known is None:
+                f0, g0 = pop[0].F[0], -pop[0].G
+                pop = pop[1:]
+            else:
+                f0, g0 = known[0], known[1]
             jf = jg = None
             if with_grad:
                 jf = np.empty(len(v))
                 jg = np.empty((len(g0), len(v)))
                 for j in range(len(v)):
-                    dx = pts[j + 1][j] - v[j]
-                    jf[j] = (pop[j + 1].F[0] - f0) / dx
-                    jg[:, j] = (-pop[j + 1].G - g0) / dx
+                    dx = pts[-len(v) + j][j] - v[j]
+                    jf[j] = (pop[j].F[0] - f0) / dx
+                    jg[:, j] = (-pop[j].G - g0) / dx
             cache[key] = (f0, g0, (jf, jg) if with_grad else None)
             return cache[key]
 
