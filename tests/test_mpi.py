@@ -284,8 +284,8 @@ def test_enumerate_on_two_ranks_equals_the_pool(tmp_path):
         c = json.loads((folder / "certificate.json").read_text())
         for k in ("wall_time_s", "command"):
             c.pop(k)
-        for e in c["pairs"]:
-            e.pop("wall_time_s")
+        for e in c["pairs"] + [c["best"] or {}]:
+            e.pop("wall_time_s", None)
         return c
 
     got, want = cert(ranks), cert(pool)
