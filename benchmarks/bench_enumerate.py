@@ -27,6 +27,9 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import parallel_capacity  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "paper_100kg_600km.toml"
 BIN = Path(sys.executable).parent
@@ -119,6 +122,7 @@ def main() -> None:
         t = statistics.median(ts)
         same = "yes" if certs[mode] == ref else "NO"
         print(f"{mode:20s} {t:9.1f} {t_ref / t:9.2f}  {same}")
+    print(f"machine's parallel capacity now: {parallel_capacity():.2f} (2.00 = two free cores)")
     shutil.rmtree(tmp, ignore_errors=True)
     if any(c != ref for c in certs.values()):
         sys.exit("the certificates differ between the modes")

@@ -8,11 +8,14 @@ One run prints, side by side:
    with the ``RunRecorder`` write), the driver's desvar/response handling and pymoo;
 2. the GA-loop time per evaluation, recording on and off: the median over generations of
    (generation wall time / its evaluations), without instrumentation; wall and CPU time;
-3. the paper-size run (PairNichingGA 100 x 200, seed 1) unless ``--quick``: wall time,
-   evaluations, ms each, best design;
-4. the ratio to the 0.23 ms physics floor (a compact numba model of the same physics);
-5. the 2-rank MPI leg (``mpiexec -n 2 slv-mdao optimize ...``) when ``mpi4py`` and
-   ``petsc4py`` import and ``mpiexec`` is on PATH; otherwise the reason it is skipped.
+3. unless ``--quick``: the paper-size run (PairNichingGA 100 x 200, seed 1) through the
+   CLI, serially and under ``mpiexec -n 2`` (when ``mpi4py`` and ``petsc4py`` import and
+   ``mpiexec`` is on PATH; otherwise the reason it is skipped), side by side: the whole
+   command's wall time, the run's own, evaluations, best design, the speed-up and whether
+   both runs give the same result; then the machine's parallel capacity (what two
+   processes of a fixed CPU-bound job get done at once relative to one), the ceiling of
+   any 2-rank speed-up on this machine at this moment;
+4. the ratio to the 0.23 ms physics floor (a compact numba model of the same physics).
 
 The machine is shared: CPU times (``time.process_time``) are printed next to wall times,
 since they do not count the time other jobs take the core.
@@ -34,6 +37,9 @@ import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import parallel_capacity  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "paper_100kg_600km.toml"
@@ -133,9 +139,8 @@ def parts_of_an_evaluation(case, pop, gen, tmp: Path) -> dict[str, float]:
     return parts
 
 
-def mpi_leg(tmp: Path) -> None:
-    """The 2-rank MPI run, or the reason it is skipped."""
-    # ---- MPI leg: 2 ranks (mpiexec -n 2 slv-mdao optimize ...) ----------------------------
+def mpi_missing() -> str | None:
+    """Why the MPI leg cannot run here, or None."""
     missing = []
     for mod in ("mpi4py", "petsc4py"):
         try:
@@ -144,25 +149,68 @@ def mpi_leg(tmp: Path) -> None:
             missing.append(mod)
     mpiexec = shutil.which("mpiexec")
     if missing or mpiexec is None:
-        why = ", ".join(
+        return ", ".join(
             [f"{m} does not import" for m in missing] + (["no mpiexec"] * (not mpiexec))
         )
-        print(f"MPI leg (2 ranks)                 : skipped ({why})")
-        return
+    return None
+
+
+def cli_run(tmp: Path, ranks: int) -> dict | str:
+    """The paper-size run through the CLI, serial (ranks 1) or under ``mpiexec -n ranks``.
+
+    Returns the run's ``result.json`` with ``process_wall_s`` (the whole command, start-up
+    included), or the reason it failed.
+    """
+    import json
+
     exe = str(Path(sys.executable).with_name("slv-mdao"))
-    cmd = [mpiexec]
-    if hasattr(os, "geteuid") and os.geteuid() == 0:
-        cmd.append("--allow-run-as-root")
-    cmd += ["-n", "2", exe, "optimize", str(CASE), "--pop", "100", "--gen", "200"]
-    cmd += ["--seed", "1", "--out", str(tmp / "mpi"), "--quiet", "--no-report"]
+    cmd = []
+    if ranks > 1:
+        cmd = [shutil.which("mpiexec")]
+        if hasattr(os, "geteuid") and os.geteuid() == 0:
+            cmd.append("--allow-run-as-root")
+        cmd += ["-n", str(ranks)]
+    out = tmp / f"paper-{ranks}"
+    cmd += [exe, "optimize", str(CASE), "--pop", "100", "--gen", "200", "--seed", "1"]
+    cmd += ["--out", str(out), "--quiet", "--no-report"]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
-        tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        print(f"MPI leg (2 ranks)                 : failed, exit {proc.returncode}: {tail}")
-        return
-    print(f"MPI leg (2 ranks), paper-size run : {wall:7.1f} s wall (process start included)")
+        return f"exit {proc.returncode}: " + (proc.stderr.strip().splitlines() or ["-"])[-1]
+    res = json.loads((out / "result.json").read_text())
+    res["process_wall_s"] = wall
+    return res
+
+
+def paper_runs(tmp: Path) -> None:
+    """Section 3: the paper-size run serial and on 2 ranks, side by side, and the ratios."""
+    from slv_mdao.names import MOTOR_SLOTS
+
+    why = mpi_missing()
+    runs = {"serial": cli_run(tmp, 1)}
+    runs["2 ranks"] = cli_run(tmp, 2) if why is None else f"skipped ({why})"
+    print("\n3. paper-size run (PairNichingGA 100 x 200, seed 1, `slv-mdao optimize`)")
+    for label, res in runs.items():
+        if isinstance(res, str):
+            print(f"  {label:<31} : {res}")
+            continue
+        design = (res.get("best") or {}).get("design", {})
+        motors = " + ".join(str(design.get(slot, "?")) for slot in MOTOR_SLOTS)
+        print(
+            f"  {label:<31} : {res['process_wall_s']:7.1f} s wall (command), "
+            f"{res['wall_time_s']:.1f} s in the run, {res['evaluations']} evaluations, "
+            f"best {res.get('best_objective', float('nan')):.2f} kg, motors {motors}"
+        )
+    a, b = runs["serial"], runs["2 ranks"]
+    if isinstance(a, dict) and isinstance(b, dict):
+        same = a["best"] == b["best"] and a["evaluations"] == b["evaluations"]
+        print(
+            f"  speed-up on 2 ranks             : {a['process_wall_s'] / b['process_wall_s']:.2f}"
+            f" (command), {a['wall_time_s'] / b['wall_time_s']:.2f} (in the run); "
+            f"same result: {'yes' if same else 'NO'}"
+        )
+    print(f"  machine's parallel capacity     : {parallel_capacity():.2f} (2.00 = two free cores)")
 
 
 def main() -> None:
@@ -172,7 +220,6 @@ def main() -> None:
     ap.add_argument("--loop-gen", type=int, default=40, help="generations of the loop runs")
     a = ap.parse_args()
     from slv_mdao.case import load_case
-    from slv_mdao.optimization.run import optimize
 
     case = load_case(CASE)
     print(f"bench_optimize {datetime.date.today().isoformat()}, case {CASE.name}")
@@ -219,33 +266,13 @@ def main() -> None:
         )
 
         if not a.quick:
-            res = optimize(
-                case,
-                pop_size=100,
-                generations=200,
-                seed=1,
-                algorithm="PairNichingGA",
-                out_dir=tmp / "paper",
-                progress=False,
-            )
-            from slv_mdao.names import MOTOR_SLOTS
-
-            design = (res.get("best") or {}).get("design", {})
-            motors = " + ".join(str(design.get(slot, "?")) for slot in MOTOR_SLOTS)
-            print(
-                f"\n3. paper-size run 100 x 200        : {res['wall_time_s']:7.1f} s, "
-                f"{res['evaluations']} evaluations, {res['time_per_evaluation_ms']:.2f} ms each; "
-                f"best {res.get('best_objective', float('nan')):.2f} kg, motors {motors}"
-            )
+            paper_runs(tmp)
         print(
             f"\n4. physics floor {PHYSICS_FLOOR_MS} ms             : GA loop / floor "
             f"{on_wall / PHYSICS_FLOOR_MS:.1f} (wall), {on_cpu / PHYSICS_FLOOR_MS:.1f} (CPU)"
         )
-        print()
         if a.quick:
-            print("MPI leg (2 ranks)                 : skipped (--quick)")
-        else:
-            mpi_leg(tmp)
+            print("\n3. paper-size runs, serial and on 2 ranks: skipped (--quick)")
 
 
 if __name__ == "__main__":
