@@ -250,8 +250,11 @@ class Case:
     allow_import: bool = False
     #: the launch site of a 3-D flight (empty for the 2-D model): ``latitude``,
     #: ``longitude`` (deg), ``altitude`` (m), ``launch_azimuth`` (deg, relative to the
-    #: ground, resolved), ``inertial_azimuth`` (deg or None), ``direction``,
-    #: ``azimuth_source`` ('inclination' or 'case file')
+    #: ground: the case file's, or the formula's for the target inclination, which the
+    #: flight then corrects), ``inertial_azimuth`` (deg or None), ``direction``,
+    #: ``azimuth_source`` ('inclination' or 'case file'); with 'inclination' also
+    #: ``inclination`` (deg, the target) and ``orbit_speed`` (m/s, the target's circular
+    #: speed the formula assumes)
     site: dict[str, Any] = field(default_factory=dict)
 
     def motor_index(self, slot: str, motor_id: int) -> int:
@@ -660,9 +663,11 @@ def _parse_site(
 
     Sets ``model['earth']`` when the case leaves it out ('rotating-3d' with a site, else
     the paper's 'nonrotating-2d'). The launch azimuth is ``[site] launch_azimuth`` (deg
-    from north toward east, relative to the ground) or follows from ``[mission]
-    inclination`` (:func:`slv_mdao.data.earth.launch_azimuth`, the circular speed of
-    the target altitude as the injection speed, ``direction`` 'north' or 'south').
+    from north toward east, relative to the ground, flown as given) or follows from
+    ``[mission] inclination`` (:func:`slv_mdao.data.earth.launch_azimuth`, the circular
+    speed of the target altitude as the injection speed, ``direction`` 'north' or
+    'south'), corrected on each design's flight
+    (:func:`slv_mdao.trajectory.kernel3d.simulate3d_to_inclination`).
     """
     if model["earth"] is None:
         model["earth"] = "rotating-3d" if given else "nonrotating-2d"
@@ -724,13 +729,11 @@ def _parse_site(
     elif inc is not None:
         site_r.used.add("launch_azimuth")
         site["inertial_azimuth"] = inertial_launch_azimuth(site["latitude"], inc, direction)
+        site["orbit_speed"] = circular_speed(mission["orbit_altitude"])
         site["launch_azimuth"] = launch_azimuth(
-            site["latitude"],
-            inc,
-            circular_speed(mission["orbit_altitude"]),
-            direction,
-            site["altitude"],
+            site["latitude"], inc, site["orbit_speed"], direction, site["altitude"]
         )
+        site["inclination"] = inc
         site["azimuth_source"] = "inclination"
     else:
         raise InputError(

@@ -83,6 +83,7 @@ def _trajectory_3d(prob: om.Problem, case: Case) -> dict[str, Any]:
         "final_latitude_deg": f("final_latitude", "deg"),
         "final_longitude_deg": f("final_longitude", "deg"),
         "liftoff_inertial_velocity_m_s": f("liftoff_inertial_velocity", "m/s"),
+        "launch_azimuth_deg": f("launch_azimuth", "deg"),
     }
 
 

@@ -80,7 +80,15 @@ import numba
 import numpy as np
 
 from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
-from slv_mdao.data.earth import G0, J2_EARTH, MU_EARTH, OMEGA_EARTH, R_EARTH, R_EQUATOR
+from slv_mdao.data.earth import (
+    G0,
+    J2_EARTH,
+    MU_EARTH,
+    OMEGA_EARTH,
+    R_EARTH,
+    R_EQUATOR,
+    launch_azimuth,
+)
 from slv_mdao.trajectory.atmosphere import properties
 from slv_mdao.trajectory.kernel import (
     DEFAULT_STEPS,
@@ -101,6 +109,7 @@ from slv_mdao.trajectory.kernel import (
     kernel_arguments,
     phase_plan,
 )
+from slv_mdao.trajectory.orbit import orbit_plane
 from slv_mdao.trajectory.pitch_program import pitch_program
 
 #: Outputs after the 2-D kernel's 13 (angles in degrees, speeds m/s).
@@ -768,3 +777,89 @@ def simulate3d(
         ):
             series[name] = np.degrees(series[name])
     return outputs, series
+
+
+#: Corrections of the launch azimuth aimed at a target inclination
+#: (:func:`simulate3d_to_inclination`): one re-flight. A fixed count, so that the flight
+#: stays a smooth function of the design (finite-difference gradients); one correction
+#: leaves below 0.5 % of the open-loop miss (docs/trajectory.md, "Launch azimuth").
+AIM_CORRECTIONS = 1
+
+
+def simulate3d_to_inclination(
+    inputs: Mapping[str, Any],
+    *,
+    inclination: float,
+    orbit_speed: float,
+    direction: str = "north",
+    latitude: float = 0.0,
+    longitude: float = 0.0,
+    site_altitude: float = 0.0,
+    corrections: int = AIM_CORRECTIONS,
+    **kwargs: Any,
+) -> tuple[dict[str, float], dict[str, np.ndarray] | None]:
+    """Fly with the launch azimuth aimed at a target inclination, corrected on the flight.
+
+    The azimuth of :func:`slv_mdao.data.earth.launch_azimuth` is the velocity triangle at
+    the site; the open-loop ascent leaves that triangle (it crosses up to 20 deg of
+    latitude in its fixed launch plane before injection) and misses the inclination by
+    ``i_flown - i_target`` (0.6 deg for a sun-synchronous orbit from 34.7 deg N). Each
+    correction re-aims the formula at ``i_aim <- i_aim + (i_target - i_flown)`` and flies
+    again: the miss is a slowly varying function of the aimed inclination, so the
+    fixed-point iteration contracts by a factor of about 250 per flight. ``i_aim`` is
+    kept reachable (``|phi| <= i_aim <= 180 deg - |phi|``): at the bound (a due-east or
+    due-west launch, the lowest or highest inclination the site reaches) the azimuth
+    cannot move further and the flight is not repeated. A flight that is lost (crash,
+    non-finite state) is not corrected: it is infeasible whatever its plane.
+
+    Parameters
+    ----------
+    inputs
+        As :func:`simulate3d`.
+    inclination : float
+        Target inclination (deg).
+    orbit_speed : float
+        Inertial speed at injection the formula assumes (m/s), the target's circular speed.
+    direction : {'north', 'south'}
+        Pass of the orbit the launch flies along.
+    latitude, longitude, site_altitude
+        Launch site (deg, deg, m).
+    corrections : int
+        Re-flights (:data:`AIM_CORRECTIONS`).
+    **kwargs
+        The other keywords of :func:`simulate3d` (not ``azimuth``).
+
+    Returns
+    -------
+    outputs, timeseries
+        As :func:`simulate3d`, the last flight's; ``outputs['launch_azimuth']`` is the
+        ground-relative azimuth it flew (deg).
+    """
+    lo, hi = abs(latitude), 180.0 - abs(latitude)
+    lost = ST_NAN | ST_GROUND | ST_STALL | ST_DIVERGED | ST_MASS | ST_LIFTOFF
+    aim = inclination
+    for k in range(corrections + 1):
+        azimuth = launch_azimuth(latitude, aim, orbit_speed, direction, site_altitude)
+        out, series = simulate3d(
+            inputs,
+            latitude=latitude,
+            longitude=longitude,
+            site_altitude=site_altitude,
+            azimuth=azimuth,
+            **kwargs,
+        )
+        out["launch_azimuth"] = azimuth
+        if k == corrections or int(out["status"]) & lost:
+            break
+        flown = float(
+            orbit_plane(
+                out["final_latitude"],
+                out["final_inertial_azimuth"],
+                out["final_inertial_longitude"],
+            )["inclination"]
+        )
+        new_aim = min(max(aim + (inclination - flown), lo), hi)
+        if new_aim == aim:
+            break
+        aim = new_aim
+    return out, series

@@ -28,7 +28,7 @@ from slv_mdao.trajectory.kernel import (
     simulate,
     write_timeseries_csv,
 )
-from slv_mdao.trajectory.kernel3d import simulate3d
+from slv_mdao.trajectory.kernel3d import simulate3d, simulate3d_to_inclination
 
 #: Earth models: the paper's 2-D flight (:mod:`~slv_mdao.trajectory.kernel`) or the 3-D
 #: flight over the rotating Earth (:mod:`~slv_mdao.trajectory.kernel3d`).
@@ -66,6 +66,11 @@ _OUTPUTS_3D: dict[str, tuple[str | None, str]] = {
         "longitude in the inertial frame that is the Earth-fixed one at lift-off",
     ),
     "liftoff_inertial_velocity": ("m/s", "inertial speed on the pad, omega r cos(latitude)"),
+    "launch_azimuth": (
+        "deg",
+        "launch heading flown, relative to the ground (the case file's, or the target "
+        "inclination's corrected on the flight)",
+    ),
 }
 
 
@@ -127,7 +132,9 @@ def declare_flight_options(options) -> None:
         allow_none=True,
         types=dict,
         desc="launch site of the 3-D flight: latitude, longitude (deg), altitude (m), "
-        "launch_azimuth (deg from north, relative to the ground)",
+        "launch_azimuth (deg from north, relative to the ground), azimuth_source ('case "
+        "file': flown as given; 'inclination': aimed at inclination (deg) with the "
+        "circular orbit_speed (m/s) and direction, corrected on the flight)",
     )
     options.declare("j2", default=False, types=bool, desc="J2 gravity term (3-D flight)")
 
@@ -235,16 +242,25 @@ class TrajectoryComp(om.ExplicitComponent):
         }
         if opt["earth"] == "rotating-3d":
             site = opt["site"]
-            return simulate3d(
-                values,
-                latitude=site["latitude"],
-                longitude=site["longitude"],
-                site_altitude=site.get("altitude", 0.0),
-                azimuth=site["launch_azimuth"],
-                j2=opt["j2"],
-                record=record,
-                **common,
-            )
+            where = {
+                "latitude": site["latitude"],
+                "longitude": site["longitude"],
+                "site_altitude": site.get("altitude", 0.0),
+                "j2": opt["j2"],
+                "record": record,
+            }
+            if site.get("azimuth_source") == "inclination":
+                return simulate3d_to_inclination(
+                    values,
+                    inclination=site["inclination"],
+                    orbit_speed=site["orbit_speed"],
+                    direction=site["direction"],
+                    **where,
+                    **common,
+                )
+            res, ts = simulate3d(values, azimuth=site["launch_azimuth"], **where, **common)
+            res["launch_azimuth"] = site["launch_azimuth"]
+            return res, ts
         return simulate(values, record=record, **common)
 
     def compute(self, inputs, outputs) -> None:
