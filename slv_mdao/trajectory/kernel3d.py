@@ -46,7 +46,7 @@ velocity are ``T_t``, ``T_n``, ``T_l`` above (``T cos(alpha)``, ``T sin(alpha)``
 the velocity lies in the plane). Phases, pitch program, kick laws, staging, propulsion,
 status bits and penalties are those of :mod:`slv_mdao.trajectory.kernel` (its helpers,
 constants, step counts and output vector are imported; :func:`phase_plan` restates its
-timing rules, because the 2-D kernel's code path is kept as it is), with two 3-D rules:
+timing rules, because the 2-D kernel's code path is kept as it is), with three 3-D rules:
 
 * During the vertical rise (phase 0) ``gamma = 90 deg`` and ``A`` = the launch azimuth are
   held (the launcher leaves the pad vertically in the Earth-fixed frame).
@@ -56,6 +56,8 @@ timing rules, because the 2-D kernel's code path is kept as it is), with two 3-D
   acceleration this implies is that of the Coriolis and centripetal terms, below
   ``2 omega V`` (< 0.1 m/s^2 at the end of a pitch-over at 300 m/s). From stage-1's
   gravity turn on, the heading is free.
+* A flight that comes within :data:`POLE_MARGIN_DEG` of a pole is lost (status bit
+  :data:`ST_POLE`): the state is singular at the poles.
 
 The 'level' kick holds the relative flight-path angle (``dgamma/dt = 0`` with every term
 above). The lift-off state is the site: ``h = h_site``, ``V = 0``, inertial speed
@@ -141,6 +143,22 @@ NSTATE = 8
 _NOUT = len(OUTPUT_NAMES_3D)
 _NTS = len(TIMESERIES_NAMES_3D)
 _NOPLANE = np.zeros(3)
+
+#: Status bit of the 3-D kernel (after the 2-D kernel's): the flight came within
+#: :data:`POLE_MARGIN_DEG` of a pole. The state (latitude, longitude, heading) is singular
+#: there (``1/cos(phi)`` in the longitude rate, ``tan(phi)`` in the heading rate): the
+#: fixed-step RK4 loses its accuracy as the path nears the pole and, across it, the
+#: latitude leaves [-90, 90] deg. Such a flight is lost (frozen on the ground, infeasible),
+#: as a crash is; it is not an ascent this state can fly.
+ST_POLE = 128
+
+#: Closest approach to a pole a flight may make (deg of arc, 56 km). Measured on the Table 6
+#: design flown due north from 50-88 deg N (default steps against 20 times as many): a
+#: path passing 0.73 deg from the pole reaches its inclination to 5e-7 deg, 0.45 deg to
+#: 6e-4 deg, 0.23 deg to 0.015 deg, 0.13 deg to 0.15 deg, and from 88 deg N the latitude
+#: leaves [-90, 90] deg (docs/trajectory.md, "Poles").
+POLE_MARGIN_DEG = 0.5
+_POLE_COS = float(np.sin(np.radians(POLE_MARGIN_DEG)))
 
 
 @numba.njit(cache=True)
@@ -597,6 +615,8 @@ def simulate_kernel3d(
                     status |= ST_STALL
                 elif abs(x[1]) > np.pi or x[2] > H_DIVERGED or x[0] > V_DIVERGED:
                     status |= ST_DIVERGED
+                elif np.cos(x[5]) < _POLE_COS:
+                    status |= ST_POLE
                 else:
                     lost = False
                 if lost:
@@ -836,7 +856,7 @@ def simulate3d_to_inclination(
         ground-relative azimuth it flew (deg).
     """
     lo, hi = abs(latitude), 180.0 - abs(latitude)
-    lost = ST_NAN | ST_GROUND | ST_STALL | ST_DIVERGED | ST_MASS | ST_LIFTOFF
+    lost = ST_NAN | ST_GROUND | ST_STALL | ST_DIVERGED | ST_MASS | ST_LIFTOFF | ST_POLE
     aim = inclination
     for k in range(corrections + 1):
         azimuth = launch_azimuth(latitude, aim, orbit_speed, direction, site_altitude)

@@ -213,3 +213,98 @@ def test_without_rotation_the_inertial_azimuth_formula_reaches_the_inclination(l
         out["final_latitude"], out["final_inertial_azimuth"], out["final_inertial_longitude"]
     )["inclination"]
     assert abs(got - inc) < 0.01
+
+
+def _inclination(out):
+    return orbit_plane(
+        out["final_latitude"], out["final_inertial_azimuth"], out["final_inertial_longitude"]
+    )["inclination"]
+
+
+@pytest.mark.parametrize("lat", [70.0, 75.0, 80.0, 85.0, 88.0, 89.0, -85.0])
+def test_a_flight_near_a_pole_is_lost_or_accurate_never_wrong(lat):
+    # toward the pole (north from the north, south from the south): the state (latitude,
+    # longitude, heading) is singular there. Either the flight keeps its accuracy (the same
+    # flight with 20 times the steps) or it is lost (ST_POLE, frozen on the ground); never
+    # a latitude beyond 90 deg, a non-finite output or an exception.
+    from slv_mdao.trajectory.kernel import DEFAULT_STEPS
+    from slv_mdao.trajectory.kernel3d import POLE_MARGIN_DEG, ST_POLE
+
+    az = 0.0 if lat > 0 else 180.0
+    out, ts = simulate3d(table6_inputs(), latitude=lat, azimuth=az, record=True)
+    assert all(np.isfinite(out[n]) for n in OUTPUT_NAMES_3D)
+    assert np.all(np.abs(ts["latitude"]) <= 90.0)
+    status = int(out["status"])
+    if status & ST_POLE:
+        assert out["final_altitude"] == 0.0 and out["final_relative_velocity"] == 0.0
+        # lost at the first node past the margin, not before
+        assert np.abs(ts["latitude"]).max() > 90.0 - POLE_MARGIN_DEG
+    else:
+        assert status == 0
+        assert np.abs(ts["latitude"]).max() <= 90.0 - POLE_MARGIN_DEG
+        fine, _ = simulate3d(
+            table6_inputs(), latitude=lat, azimuth=az, steps=tuple(20 * s for s in DEFAULT_STEPS)
+        )
+        assert abs(_inclination(out) - _inclination(fine)) < 1e-3
+        assert abs(out["final_velocity"] - fine["final_velocity"]) < 0.05
+
+
+def test_the_pole_guard_separates_the_measured_cases():
+    # 70 deg N due north passes 0.73 deg from the pole (accurate), 75 deg N 0.45 deg (lost)
+    from slv_mdao.trajectory.kernel3d import ST_POLE
+
+    near = [simulate3d(table6_inputs(), latitude=lat, azimuth=0.0)[0] for lat in (70.0, 75.0)]
+    assert int(near[0]["status"]) == 0
+    assert int(near[1]["status"]) & ST_POLE
+
+
+@pytest.mark.parametrize(
+    "lat, inc, direction",
+    [(34.7, 97.76, "south"), (5.2, 90.0, "north"), (28.5, 51.6, "north"), (60.0, 97.76, "north")],
+)
+def test_the_corrected_azimuth_reaches_the_target_inclination(lat, inc, direction):
+    # the formula alone misses by up to 0.6 deg (open-loop ascent across 10-20 deg of
+    # latitude); one correction on the flight brings the miss below 0.5 % of that
+    from slv_mdao.data.earth import circular_speed, launch_azimuth
+    from slv_mdao.trajectory.kernel3d import simulate3d_to_inclination
+
+    v = circular_speed(600e3)
+    az0 = launch_azimuth(lat, inc, v, direction)
+    raw, _ = simulate3d(table6_inputs(), latitude=lat, azimuth=az0)
+    miss = abs(_inclination(raw) - inc)
+    out, _ = simulate3d_to_inclination(
+        table6_inputs(), inclination=inc, orbit_speed=v, direction=direction, latitude=lat
+    )
+    assert miss > 0.1
+    assert abs(_inclination(out) - inc) < 5e-3 * miss
+    assert out["launch_azimuth"] != pytest.approx(az0, abs=0.05)
+    # one correction is the default: the flight is a smooth function of the design
+    again, _ = simulate3d(table6_inputs(), latitude=lat, azimuth=out["launch_azimuth"])
+    assert again["final_velocity"] == out["final_velocity"]
+
+
+def test_the_lowest_inclination_is_flown_due_east_uncorrected():
+    # i = |latitude|: due east, the minimum of i over the azimuth; nothing to correct
+    from slv_mdao.data.earth import circular_speed
+    from slv_mdao.trajectory.kernel3d import simulate3d_to_inclination
+
+    out, _ = simulate3d_to_inclination(
+        table6_inputs(), inclination=2.3, orbit_speed=circular_speed(600e3), latitude=-2.3
+    )
+    assert out["launch_azimuth"] == pytest.approx(90.0, abs=1e-9)
+    east, _ = simulate3d(table6_inputs(), latitude=-2.3, azimuth=90.0)
+    assert out["final_velocity"] == east["final_velocity"]
+
+
+def test_a_lost_flight_is_not_corrected():
+    # lift-off T/W < 1: the vehicle sinks, its plane says nothing about the azimuth
+    from slv_mdao.data.earth import circular_speed, launch_azimuth
+    from slv_mdao.trajectory.kernel3d import simulate3d_to_inclination
+
+    v = circular_speed(600e3)
+    heavy = table6_inputs(stage1_thrust=1e5)
+    out, _ = simulate3d_to_inclination(
+        heavy, inclination=97.76, orbit_speed=v, direction="south", latitude=34.7
+    )
+    assert int(out["status"]) & 1
+    assert out["launch_azimuth"] == launch_azimuth(34.7, 97.76, v, "south")
