@@ -63,7 +63,10 @@ def test_site_cases_load_and_evaluate(name, capsys):
     assert main(["evaluate", str(CASES_DIR / f"{name}.toml"), "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     orbit = res["orbit"]
-    assert abs(orbit["inclination_deg"] - case.mission["inclination"]) < 0.1
+    # the azimuth follows from the inclination (no trimmed number in the case file) and is
+    # corrected on the flight: the initial design is on its target, not 0.6 deg off
+    assert case.site["azimuth_source"] == "inclination"
+    assert abs(orbit["inclination_deg"] - case.mission["inclination"]) < 0.01
     assert 0.0 <= orbit["raan_deg"] < 360.0
     traj = res["trajectory"]
     assert traj["status"] == 0
@@ -178,3 +181,37 @@ def test_total_derivatives_of_a_rotating_earth_case():
     assert all(np.all(np.isfinite(v)) for v in totals.values())
     d_incl = totals[("i1_inclination", "pitchover_end_time")]
     assert np.all(np.isfinite(d_incl))
+
+
+def test_sso_case_flies_a_corrected_azimuth_not_the_formulas(capsys):
+    # the formula's 192.28 deg flies the initial design to 98.38 deg (0.6 deg off, beyond
+    # I1's 0.5 deg); the flight's correction moves the azimuth by 0.75 deg
+    f = CASES_DIR / "sso_600km_midlatitude.toml"
+    case = load_case(f)
+    assert main(["evaluate", str(f), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    flown = res["trajectory"]["launch_azimuth_deg"]
+    assert res["trajectory"]["site"]["launch_azimuth"] == case.site["launch_azimuth"]
+    assert 0.5 < case.site["launch_azimuth"] - flown < 1.0
+    assert res["constraints"]["i1_inclination"] < -0.99
+
+
+def test_a_given_azimuth_is_flown_as_given(tmp_path, capsys):
+    text = POLAR.read_text().replace('direction = "north"', "launch_azimuth = 356.5")
+    assert main(["evaluate", str(_write(tmp_path, text)), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["trajectory"]["launch_azimuth_deg"] == 356.5
+    assert abs(res["orbit"]["inclination_deg"] - 90.0) > 1e-3  # not corrected
+
+
+def test_a_launch_across_the_pole_is_infeasible_not_a_crash(tmp_path, capsys):
+    # polar orbit from 85 deg N flown north: the ascent reaches the pole, where the state
+    # is singular; the flight is lost (status bit 128) and the design infeasible
+    from slv_mdao.trajectory.kernel3d import ST_POLE
+
+    text = POLAR.read_text().replace("latitude = 5.2 ", "latitude = 85.0 ")
+    assert main(["evaluate", str(_write(tmp_path, text)), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["trajectory"]["status"] & ST_POLE
+    assert res["feasible"] is False
+    assert all(math.isfinite(v) for v in res["constraints"].values())
