@@ -215,3 +215,27 @@ def test_a_launch_across_the_pole_is_infeasible_not_a_crash(tmp_path, capsys):
     assert res["trajectory"]["status"] & ST_POLE
     assert res["feasible"] is False
     assert all(math.isfinite(v) for v in res["constraints"].values())
+
+
+def test_the_non_rotating_twin_of_the_comparison_is_the_alcantara_mission_in_2d():
+    # docs/tools/site_comparison.py compares each site with this twin
+    import runpy
+
+    from slv_mdao.case import parse_case
+
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+
+    root = CASES_DIR.parent
+    tool = runpy.run_path(str(root / "docs" / "tools" / "site_comparison.py"))
+    src = CASES_DIR / "alcantara_600km_equatorial.toml"
+    twin = parse_case(tomllib.loads(tool["nonrotating_twin"](src.read_text())), source="twin")
+    site = load_case(src)
+    assert twin.model["earth"] == "nonrotating-2d" and twin.site == {}
+    assert "inclination" not in twin.mission and "i1_inclination" not in twin.constraint_names
+    assert twin.variables == site.variables and twin.constraints == {
+        k: v for k, v in site.constraints.items() if k != "max_inclination_error"
+    }
+    assert {k: v for k, v in site.mission.items() if "inclination" not in k} == twin.mission
