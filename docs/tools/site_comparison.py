@@ -38,6 +38,7 @@ ROWS = {
     "sso": ("sso", "sso_600km_midlatitude", "Vandenberg, SSO 97.76"),
 }
 _TWIN_OF = "alcantara_600km_equatorial"
+TWIN_TITLE = "100 kg to 600 km over the non-rotating Earth (2-D twin of the Alcantara case)"
 
 
 def nonrotating_twin(text: str) -> str:
@@ -54,7 +55,7 @@ def nonrotating_twin(text: str) -> str:
         if in_site or re.match(r"\s*(inclination|inclination_tolerance|earth|j2)\s*=", line):
             continue
         if line.startswith("title = "):
-            line = 'title = "100 kg to 600 km over the non-rotating Earth (2-D model)"'
+            line = f'title = "{TWIN_TITLE}"'
         out.append(line)
     return "\n".join(out) + "\n"
 
