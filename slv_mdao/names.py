@@ -40,6 +40,20 @@ CERTIFICATE_FIGURE = "certificate.png"
 #: The certificate's per-pair folders (``pairs/<m1>-<m2>/``) and each pair's result in it.
 PAIRS_DIR = "pairs"
 PAIR_RESULT_FILE = "pair.json"
+#: A trade study of ``slv-mdao study``: one row per grid point (CSV and JSON), the point
+#: folders (``points/<index>/``, each a run folder of ``optimize``), each point's row in
+#: its folder, the study's report and its figures.
+STUDY_CSV = "study.csv"
+STUDY_JSON = "study.json"
+STUDY_POINTS_DIR = "points"
+POINT_RESULT_FILE = "point.json"
+STUDY_REPORT = "study.md"
+#: The performance chart of ``slv-mdao capability``: one row per orbit (CSV and JSON),
+#: its figure, and the folder it goes in by default inside the run folder.
+CAPABILITY_CSV = "capability.csv"
+CAPABILITY_JSON = "capability.json"
+CAPABILITY_FIGURE = "capability.png"
+CAPABILITY_DIR = "capability"
 
 #: Built-in objectives: name -> promoted output of the model it minimizes.
 BUILTIN_OBJECTIVE_OUTPUTS: dict[str, str] = {

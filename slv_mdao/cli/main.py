@@ -1,4 +1,7 @@
-"""Command-line interface: ``slv-mdao evaluate | optimize | enumerate | aero | n2 | report``.
+"""Command-line interface: ``slv-mdao`` and its subcommands.
+
+``evaluate``, ``optimize``, ``enumerate``, ``study``, ``capability``, ``aero``, ``n2``,
+``report``.
 
 Bad input (a malformed case file, an unknown motor id, reversed bounds, a non-finite value,
 a flag out of range, an output path that cannot be written, a run folder that is not one)
@@ -320,12 +323,133 @@ def cmd_enumerate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    """``study``: one search per point of a grid of missions, then the study's report."""
+    from slv_mdao.optimization.study import (
+        axes_of,
+        load_study_settings,
+        parse_vary,
+        run_study,
+        with_bounds,
+    )
+    from slv_mdao.post.study_report import format_study
+
+    if args.workers < 1:
+        raise InputError("command line", "--workers", args.workers, "must be >= 1")
+    for flag, val in (("--starts", args.starts), ("--maxiter", args.maxiter)):
+        if val < 1:
+            raise InputError("command line", flag, val, "must be >= 1")
+    certify = {"starts": args.starts, "maxiter": args.maxiter} if args.certify else None
+    if args.resume is not None:
+        from slv_mdao.case import load_case
+        from slv_mdao.names import CASE_FILE
+
+        given = [
+            f
+            for f in (
+                "case",
+                "set",
+                "vary",
+                "bounds",
+                "pop",
+                "gen",
+                "seed",
+                "out",
+                "algorithm",
+                "objective",
+            )
+            if getattr(args, f) not in (None, [])
+        ]
+        if given or args.certify:
+            flag = given[0] if given else "certify"
+            raise InputError(
+                "command line",
+                flag if flag in ("case",) else f"--{flag}",
+                getattr(args, flag),
+                "not with --resume (the study continues with its own case and settings)",
+            )
+        folder = check_input_folder(args.resume, "--resume")
+        st = load_study_settings(folder)
+        case = load_case(folder / CASE_FILE, allow_import=args.allow_import)
+        study = run_study(
+            case,
+            axes_of(st),
+            out_dir=folder,
+            workers=args.workers,
+            certify=st.get("certify"),
+            command=st.get("command"),
+            resume=True,
+            progress=not args.quiet,
+        )
+    else:
+        if args.case is None:
+            raise InputError("command line", "case", None, "a case file or --resume DIR")
+        axes = [parse_vary(v) for v in args.vary or []]
+        if args.out is not None:
+            check_output_folder(args.out, "--out")
+        case = with_bounds(_load(args).with_settings(seed=args.seed), args.bounds or [])
+        study = run_study(
+            case,
+            axes,
+            out_dir=args.out,
+            workers=args.workers,
+            certify=certify,
+            command=_command_line(args),
+            progress=not args.quiet,
+        )
+    if is_root():
+        if not args.no_report:
+            from slv_mdao.post.study_report import write_study_report
+
+            write_study_report(Path(study["out_dir"]))
+        print(format_study(study))
+    return 0
+
+
+def cmd_capability(args: argparse.Namespace) -> int:
+    """``capability``: the payload a run's vehicle carries to each orbit."""
+    from slv_mdao.optimization.capability import capability
+    from slv_mdao.optimization.study import parse_vary
+    from slv_mdao.post.study_report import format_capability, write_capability_figure
+
+    run_dir = check_input_folder(args.run_dir, "run_dir")
+    axes = [parse_vary(v) for v in args.vary or []]
+    if args.out is not None:
+        check_output_folder(args.out, "--out")
+    table = capability(
+        run_dir,
+        axes,
+        out_dir=args.out,
+        maxiter=args.maxiter,
+        workers=args.workers,
+        allow_import=args.allow_import,
+        command=_command_line(args),
+        progress=not args.quiet,
+    )
+    if is_root():
+        write_capability_figure(table, Path(table["out_dir"]))
+        print(format_capability(table))
+    return 0
+
+
 def cmd_report(args: argparse.Namespace) -> int:
-    """``report``: figures and ``report.md`` of a run folder."""
+    """``report``: figures and ``report.md`` of a run folder (or ``study.md`` of a study)."""
     from slv_mdao.post.report import write_report
 
+    folder = check_input_folder(args.run_dir, "run_dir")
+    from slv_mdao.optimization.runfolder import read_settings
+
+    if (read_settings(folder) or {}).get("command_kind") == "study":
+        from slv_mdao.post.study_report import write_study_report
+
+        if args.certificate:
+            raise InputError(
+                "command line", "--certificate", args.certificate, "not for a study folder"
+            )
+        print(f"wrote {write_study_report(folder, svg=args.svg)}")
+        return 0
     path = write_report(
-        check_input_folder(args.run_dir, "run_dir"),
+        folder,
         svg=args.svg,
         certificate=Path(args.certificate).expanduser() if args.certificate else None,
         allow_import=args.allow_import,
@@ -462,8 +586,79 @@ def build_parser() -> argparse.ArgumentParser:
     n2.add_argument("--out", default="n2.html", help="output HTML file (.html)")
     n2.set_defaults(func=cmd_n2)
 
-    rp = sub.add_parser("report", help="figures and report.md of a run folder")
-    rp.add_argument("run_dir", help="run folder written by optimize")
+    st = sub.add_parser("study", help="a trade study: one search per point of a grid of missions")
+    st.add_argument("case", nargs="?", help="case file (TOML); not with --resume")
+    _allow_import(st)
+    st.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help="override an initial design value or a parameter (every point)",
+    )
+    st.add_argument(
+        "--vary",
+        action="append",
+        metavar="NAME=SPEC",
+        help="a [mission] field and its values: a:b:n (n values from a to b) or v1,v2,...; "
+        "repeat for a grid",
+    )
+    st.add_argument(
+        "--bounds",
+        action="append",
+        metavar="NAME=LO:HI",
+        help="new bounds of a continuous design variable for every point (an orbit far from "
+        "the case's needs another coast2_time range)",
+    )
+    st.add_argument(
+        "--out",
+        default=None,
+        help="study folder (default: runs/<case>-study-<hash of the --vary specs>); refused "
+        "if it holds files (continue a stopped study with --resume)",
+    )
+    st.add_argument("--resume", metavar="DIR", help="continue the study of DIR point by point")
+    st.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes")
+    st.add_argument("--pop", type=int, help="population size of each point (default: case)")
+    st.add_argument("--gen", type=int, help="generations of each point (default: case)")
+    st.add_argument("--seed", type=int, help="random seed of each point (default: case)")
+    st.add_argument("--algorithm", help="MixedVariableGA or PairNichingGA (default: case)")
+    st.add_argument("--objective", help="objective name overriding the case's")
+    st.add_argument(
+        "--certify",
+        action="store_true",
+        help="after each point's search, a certificate of its candidate pairs (multi-start "
+        "SLSQP from the case's design, no GA screening)",
+    )
+    st.add_argument("--starts", type=int, default=1, help="SLSQP starts per pair (--certify)")
+    st.add_argument("--maxiter", type=int, default=200, help="SLSQP iterations (--certify)")
+    st.add_argument("--quiet", action="store_true", help="no progress display")
+    st.add_argument("--no-report", action="store_true", help="do not write the report")
+    st.set_defaults(func=cmd_study)
+
+    ca = sub.add_parser(
+        "capability", help="payload of a run's vehicle to each orbit (the user's guide chart)"
+    )
+    ca.add_argument("run_dir", help="a finished run folder of optimize")
+    _allow_import(ca)
+    ca.add_argument(
+        "--vary",
+        action="append",
+        metavar="NAME=SPEC",
+        help="orbit_altitude (and inclination on a rotating-Earth case): a:b:n or v1,v2,...",
+    )
+    ca.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default: RUN_DIR/capability); refused if it holds files",
+    )
+    ca.add_argument("--maxiter", type=int, default=100, help="SLSQP iterations per orbit")
+    ca.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes")
+    ca.add_argument("--quiet", action="store_true", help="no progress display")
+    ca.set_defaults(func=cmd_capability)
+
+    rp = sub.add_parser(
+        "report", help="figures and report.md of a run folder (study.md of a study folder)"
+    )
+    rp.add_argument("run_dir", help="run folder written by optimize, or a study folder")
     rp.add_argument("--svg", action="store_true", help="also write SVG figures")
     _allow_import(rp)
     rp.add_argument(
