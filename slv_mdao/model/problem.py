@@ -67,6 +67,7 @@ def build_problem(
     reports: bool | str | None = False,
     fixed_motors: bool = False,
     constraint_upper: float = FEASIBILITY_TOL,
+    maximize: tuple[str, float, float] | None = None,
     **problem_kwargs: Any,
 ) -> om.Problem:
     """A set-up ``om.Problem`` of the case, with the initial design and parameters set.
@@ -94,6 +95,10 @@ def build_problem(
         ``CV`` is then zero exactly when the one rule calls a design feasible), or 0.0 for a
         gradient optimizer, which then stops within its own tolerance of 0 and is judged by
         the one rule afterwards.
+    maximize : (name, lower, upper) or None
+        A parameter of the model (a free input, e.g. ``payload_mass``) that becomes a
+        design variable within ``[lower, upper]`` and the objective, maximized, instead of
+        the case's objective (``slv-mdao capability``: the payload of a fixed vehicle).
 
     Raises
     ------
@@ -122,8 +127,13 @@ def build_problem(
             ref0=var.lower,
             ref=var.upper if span > 0 else var.lower + 1,
         )
-    out = objective_output(case, objective)
-    prob.model.add_objective(out, ref=OBJECTIVE_REF.get(out, 1.0))
+    if maximize is None:
+        out = objective_output(case, objective)
+        prob.model.add_objective(out, ref=OBJECTIVE_REF.get(out, 1.0))
+    else:  # scaled to [0, 1]; a negative reference makes the minimizer maximize it
+        name, lo, hi = maximize
+        prob.model.add_design_var(name, lower=lo, upper=hi, ref0=0.0, ref=hi)
+        prob.model.add_objective(name, ref=-hi)
     # pymooDriver lists the inequality constraints in the order they are added: the order
     # of case.constraint_names (table order), which the search's niche logic relies on
     for name in case.constraint_names:

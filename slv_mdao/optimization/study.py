@@ -350,15 +350,14 @@ def pairs_found(case: Case, recorder: Path) -> dict[str, float | None]:
     for rec in read_driver_cases(recorder):
         o = rec["outputs"]
         try:
-            i1 = int(round(o[motor_index_name(MOTOR_SLOTS[0])][0]))
-            i2 = int(round(o[motor_index_name(MOTOR_SLOTS[1])][0]))
+            i1 = int(round(_first(o[motor_index_name(MOTOR_SLOTS[0])])))
+            i2 = int(round(_first(o[motor_index_name(MOTOR_SLOTS[1])])))
             key = _pair_key(ids[MOTOR_SLOTS[0]][i1], ids[MOTOR_SLOTS[1]][i2])
+            g = [_first(o[n]) for n in case.constraint_names]
+            f = _first(o[obj])
         except (KeyError, IndexError, TypeError, ValueError):
             continue
-        g = [o[n][0] for n in case.constraint_names if n in o]
-        f = o.get(obj, [math.nan])[0]
-        ok = rec["success"] and len(g) == len(case.constraint_names) and is_feasible(g)
-        ok = ok and f is not None and math.isfinite(f)
+        ok = rec["success"] and is_feasible(g) and math.isfinite(f)
         best = out.get(key)
         if ok and (best is None or f < best):
             out[key] = float(f)
@@ -387,6 +386,11 @@ def at_bounds(case: Case, design: dict[str, Any]) -> list[str]:
         elif x >= v.upper - AT_BOUND_FRACTION * span:
             out.append(f"{name}>")
     return out
+
+
+def _first(v: Any) -> float:
+    """A recorded value (a scalar or a list of one) as a float."""
+    return float(v[0] if isinstance(v, list) else v)
 
 
 def _tightest(constraints: dict[str, float]) -> dict[str, float]:

@@ -1,0 +1,350 @@
+"""``slv-mdao capability``: the payload a chosen vehicle carries to each orbit.
+
+The performance chart that opens every launch vehicle user's guide: payload mass against
+circular altitude, one curve per inclination. The vehicle of a finished run is kept
+fixed: its two catalog motors and its third-stage design (the seven motor variables:
+length, diameter, chamber and exit pressures, grain shape, burning rate, density), each
+pinned by bounds ``lower = upper`` at the run's value. For each orbit of the grid the
+payload mass becomes a continuous design variable and the objective is to maximize it
+(``build_problem(maximize=("payload_mass", ...))``), over the six ascent variables
+(vertical rise, pitch-over end, the two coasts, the largest angle of attack, the
+maneuver parameter), with every constraint of the run's case at that orbit.
+
+Why SLSQP and not the GA: with the motors and the third stage fixed, the problem is seven
+continuous variables of a smooth model (the trajectory integrates a fixed number of steps
+per phase), the kind SLSQP solves to a tight tolerance in a few dozen iterations
+(central finite-difference totals, as the certificate), where a GA would need thousands
+of evaluations per orbit and would still leave the payload a few tenths of a percent
+short. It starts from the run's own ascent and payload; a start that stops short is
+resumed once from its end, as in the certificate. An orbit the vehicle cannot reach with
+any payload is a row with ``feasible = false``.
+
+The orbits are independent: they run over a local process pool or the MPI ranks
+(:func:`slv_mdao.optimization.parallel.map_items`). The output folder (default
+``RUN_DIR/capability``) holds ``capability.csv``, ``capability.json`` and the figure.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import csv
+import dataclasses
+import io
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from slv_mdao.case import Case, load_case, parse_case
+from slv_mdao.data.parameters import MISSION_RANGES
+from slv_mdao.errors import InputError
+from slv_mdao.feasibility import is_feasible
+from slv_mdao.names import (
+    CAPABILITY_CSV,
+    CAPABILITY_DIR,
+    CAPABILITY_JSON,
+    CASE_FILE,
+    MOTOR_SLOTS,
+    RESULT_FILE,
+)
+from slv_mdao.optimization import parallel
+from slv_mdao.optimization.runfolder import claim_folder, read_settings, write_json_atomic
+from slv_mdao.optimization.study import Axis, base_case, check_axes, grid, point_cases
+
+#: The third-stage motor's design variables: fixed at the run's values (the vehicle).
+STAGE3_VARIABLES: tuple[str, ...] = (
+    "motor_length",
+    "motor_diameter",
+    "chamber_pressure",
+    "exit_pressure",
+    "grain_shape_coeff",
+    "burn_rate",
+    "grain_density",
+)
+#: Names ``capability --vary`` accepts: the orbit (the vehicle and its payload are the
+#: answer, not an input).
+CAPABILITY_NAMES: tuple[str, ...] = ("orbit_altitude", "inclination")
+PAYLOAD = "payload_mass"
+
+
+def fixed_vehicle(case: Case, design: dict[str, Any]) -> Case:
+    """The case of a fixed vehicle: the design's motors and third stage, free ascent.
+
+    The two motors become the only candidates; each third-stage variable gets the bounds
+    ``lower = upper = initial =`` its value in ``design``; the ascent variables keep the
+    case's bounds and start at the design's values (clipped into them).
+    """
+    c = case.with_candidates(
+        **{slot: [int(design[slot])] for slot in MOTOR_SLOTS},
+    )
+    doc = copy.deepcopy(c.document)
+    for name, var in c.variables.items():
+        x = float(design[name])
+        if name in STAGE3_VARIABLES:
+            doc["variables"][name].update(lower=x, upper=x, initial=x)
+        else:
+            doc["variables"][name]["initial"] = min(max(x, var.lower), var.upper)
+    new = parse_case(doc, c.source, allow_import=c.allow_import)
+    return dataclasses.replace(
+        new,
+        cli_parameters=c.cli_parameters,
+        limit_sources=c.limit_sources,
+        overrides=c.overrides,
+    )
+
+
+def payload_upper(design_result: dict[str, Any]) -> float:
+    """Upper bound of the payload variable: the third stage's own total mass.
+
+    A payload as heavy as the whole third stage halves its mass ratio at least (``m3 +
+    m_pay`` over ``m_s3 + m_pay``): the stage loses more than half its velocity change
+    (2.4 of 4 km/s for the paper's), which the fixed first two stages cannot make up; the
+    bound is never reached, and it scales the variable to order one.
+    """
+    return float(design_result["stage3"]["total_mass_kg"])
+
+
+def max_payload(
+    case: Case, index: int, point: dict[str, float], upper: float, maxiter: int
+) -> dict[str, Any]:
+    """The largest payload of the fixed vehicle of ``case`` to one orbit (SLSQP).
+
+    Never raises an ``Exception``: a failure is a row with ``feasible = False``.
+    """
+    with parallel.one_blas_thread():
+        t0 = time.perf_counter()
+        row: dict[str, Any] = {"index": index, **point}
+        try:
+            row.update(_max_payload(case, upper, maxiter))
+        except Exception as exc:  # noqa: BLE001 - an orbit that fails is a row, never fatal
+            row.update(
+                payload_mass_kg=None,
+                feasible=False,
+                reason=f"{type(exc).__name__}: {exc}",
+                evaluations=0,
+                tightest={},
+            )
+        row["wall_time_s"] = time.perf_counter() - t0
+        return row
+
+
+def _max_payload(case: Case, upper: float, maxiter: int) -> dict[str, Any]:
+    import openmdao.api as om
+
+    from slv_mdao.model.problem import build_problem
+    from slv_mdao.model.results import results_of
+
+    ascent = [n for n in case.variables if n not in STAGE3_VARIABLES]
+    start = {n: case.variables[n].initial for n in ascent}
+    payload = case.mission[PAYLOAD]
+    best: dict[str, Any] | None = None
+    evaluations = 0
+    last: dict[str, Any] = {}
+    for _attempt in range(2):  # a start that stops short is resumed once from its end
+        c = case.with_overrides(
+            {PAYLOAD: repr(min(max(payload, MISSION_RANGES[PAYLOAD].lo), upper))}
+            | {
+                n: repr(min(max(float(v), case.variables[n].lower), case.variables[n].upper))
+                for n, v in start.items()
+            }
+        )
+        drv = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=maxiter, tol=1e-9, disp=False)
+        prob = build_problem(
+            c,
+            fixed_motors=True,
+            driver=drv,
+            constraint_upper=0.0,
+            maximize=(PAYLOAD, MISSION_RANGES[PAYLOAD].lo, upper),
+            **parallel.problem_kwargs(),
+        )
+        prob.model.approx_totals(method="fd", step=1e-6, form="central")
+        with contextlib.redirect_stdout(io.StringIO()):
+            converged = prob.run_driver().success is not False
+        payload = float(prob.get_val(PAYLOAD)[0])
+        res = results_of(prob, c)
+        evaluations += prob.model.trajectory.flight.flights
+        prob.cleanup()
+        start = {n: res["design"][n] for n in ascent}
+        ok = is_feasible(res["constraints"])
+        last = {"payload": payload, "res": res}
+        if ok and (best is None or payload > best["payload"]):
+            best = last
+        if ok and converged:
+            break
+    chosen = best or last
+    cons = chosen["res"]["constraints"]
+    finite = {k: v for k, v in cons.items() if math.isfinite(v)}
+    return {
+        "payload_mass_kg": chosen["payload"] if best is not None else None,
+        "feasible": best is not None,
+        "reason": "" if best is not None else "no payload reaches this orbit (SLSQP)",
+        "gross_mass_kg": chosen["res"]["gross_mass_kg"],
+        "tightest": dict(sorted(finite.items(), key=lambda kv: -kv[1])[:3]),
+        "ascent": {n: chosen["res"]["design"][n] for n in ascent},
+        "evaluations": evaluations,
+    }
+
+
+def _read_run(run_dir: Path, allow_import: bool) -> tuple[Case, dict[str, Any]]:
+    """The effective case and the result of a finished run with a feasible best design."""
+    st = read_settings(run_dir)
+    if st is None or st.get("command_kind") != "optimize":
+        raise InputError("command line", "run_dir", str(run_dir), "holds no run of optimize")
+    try:
+        result = json.loads((run_dir / RESULT_FILE).read_text())
+    except (OSError, ValueError):
+        raise InputError(
+            "command line", "run_dir", str(run_dir), f"no readable {RESULT_FILE}"
+        ) from None
+    if result.get("best") is None:
+        raise InputError(
+            "command line", "run_dir", str(run_dir), "the run has no feasible design (best)"
+        )
+    case = load_case(run_dir / CASE_FILE, allow_import=allow_import)
+    return case, result
+
+
+def capability(
+    run_dir: str | Path,
+    axes: list[Axis],
+    out_dir: str | Path | None = None,
+    maxiter: int = 100,
+    workers: int = 1,
+    allow_import: bool = False,
+    command: str | None = None,
+    progress: bool = False,
+    bounds: list[str] | None = None,
+) -> dict[str, Any]:
+    """The payload of a run's vehicle to each orbit of the grid; ``capability.csv``.
+
+    Parameters
+    ----------
+    run_dir : path
+        A finished run folder of ``optimize`` with a feasible best design.
+    axes : list of Axis
+        ``orbit_altitude`` and/or ``inclination`` (:data:`CAPABILITY_NAMES`).
+    out_dir : path or None
+        Output folder (default ``RUN_DIR/capability``); a non-empty one is refused.
+    maxiter : int
+        SLSQP iterations per orbit (a start that stops short is resumed once).
+    workers : int
+        Processes of the local pool (orbits in parallel) when not under MPI.
+    allow_import : bool
+        Accept a ``module:Class`` objective in the run's ``case.toml``.
+    command : str or None
+        The command line, recorded.
+    progress : bool
+        One line per orbit on standard error.
+    bounds : list of str or None
+        ``NAME=LO:HI`` bounds of ascent variables (:func:`~slv_mdao.optimization.study.with_bounds`).
+
+    Returns
+    -------
+    dict
+        The content of ``capability.json`` with ``out_dir``.
+
+    Raises
+    ------
+    InputError
+        Not a finished run with a feasible design, an axis that is not an orbit, bad
+        values, a setting out of range, a non-empty output folder.
+    """
+    from slv_mdao.optimization.study import with_bounds
+
+    for flag, val in (("--maxiter", maxiter), ("--workers", workers)):
+        if not isinstance(val, int) or val < 1:
+            raise InputError("command line", flag, val, "must be an integer >= 1")
+    for ax in axes:
+        if ax.name not in CAPABILITY_NAMES:
+            raise InputError(
+                "command line",
+                "--vary",
+                ax.spec,
+                f"capability varies the orbit only ({', '.join(CAPABILITY_NAMES)})",
+            )
+    check_axes(axes)
+    run = Path(run_dir)
+    case, result = _read_run(run, allow_import)
+    best = result["best"]
+    vehicle = with_bounds(fixed_vehicle(case, best["design"]), bounds or [])
+    vehicle, following = base_case(vehicle, axes)
+    cases = point_cases(vehicle, axes)
+    points = grid(axes)
+    upper = payload_upper(best)
+    out = Path(out_dir) if out_dir is not None else run / CAPABILITY_DIR
+    if out.exists() and not out.is_dir():
+        raise InputError("command line", "--out", str(out), "is a file, not a folder")
+    held = []
+    parallel.root_decides(lambda: held.append(claim_folder(out)))
+    try:
+        t0 = time.perf_counter()
+        rows: dict[int, dict[str, Any]] = {}
+
+        def report(k: int, row: dict[str, Any]) -> None:
+            rows[row["index"]] = row
+            if progress and parallel.is_root():
+                where = ", ".join(f"{a}={row[a]:g}" for a in points[0])
+                what = (
+                    f"{row['payload_mass_kg']:.2f} kg" if row["feasible"] else row["reason"]
+                )
+                print(
+                    f"orbit {len(rows)}/{len(points)} ({where}): {what}, "
+                    f"{row['evaluations']:,} evaluations, {row['wall_time_s']:.1f} s",
+                    file=sys.stderr,
+                    flush=True,
+                )
+
+        args = [(cases[i], i, points[i], upper, maxiter) for i in range(len(points))]
+        results = parallel.map_items(max_payload, args, workers=workers, on_result=report)
+        rows = {r["index"]: r for r in results}
+        table = {
+            "run_dir": str(run.resolve()),
+            "command": command,
+            "motors": [best["design"][s] for s in MOTOR_SLOTS],
+            "stage3": {n: best["design"][n] for n in STAGE3_VARIABLES},
+            "run_payload_kg": case.mission[PAYLOAD],
+            "run_mission": {a.name: case.mission.get(a.name) for a in axes},
+            "run_gross_mass_kg": best["gross_mass_kg"],
+            "axes": [dataclasses.asdict(a) for a in axes],
+            "bounds": list(bounds or []),
+            "limits_following_mission": following,
+            "payload_upper_kg": upper,
+            "method": "SLSQP on the ascent variables and the payload, fd central totals",
+            "maxiter": maxiter,
+            "rows": [rows[i] for i in sorted(rows)],
+            "wall_time_s": time.perf_counter() - t0,
+        }
+        if parallel.is_root():
+            _write(out, table)
+        table["out_dir"] = str(out)
+        return table
+    finally:
+        for lock in held:
+            lock.release()
+
+
+def _write(out: Path, table: dict[str, Any]) -> None:
+    from slv_mdao.model.results import json_safe
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out / CAPABILITY_JSON, json_safe(table))
+    names = [a["name"] for a in table["axes"]]
+    tmp = out / (CAPABILITY_CSV + ".tmp")
+    with tmp.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(
+            [*names, "payload_mass_kg", "feasible", "gross_mass_kg", "tightest", "evaluations"]
+            + ["wall_time_s", "reason"]
+        )
+        for r in table["rows"]:
+            tight = "; ".join(f"{k}={v:+.4g}" for k, v in (r.get("tightest") or {}).items())
+            w.writerow(
+                [r[n] for n in names]
+                + [r["payload_mass_kg"], r["feasible"], r.get("gross_mass_kg"), tight]
+                + [r["evaluations"], r["wall_time_s"], r["reason"]]
+            )
+    os.replace(tmp, out / CAPABILITY_CSV)
