@@ -425,6 +425,7 @@ def cmd_capability(args: argparse.Namespace) -> int:
         allow_import=args.allow_import,
         command=_command_line(args),
         progress=not args.quiet,
+        bounds=args.bounds or [],
     )
     if is_root():
         write_capability_figure(table, Path(table["out_dir"]))
@@ -649,6 +650,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--out",
         default=None,
         help="output folder (default: RUN_DIR/capability); refused if it holds files",
+    )
+    ca.add_argument(
+        "--bounds",
+        action="append",
+        metavar="NAME=LO:HI",
+        help="new bounds of an ascent variable (coast2_time grows with the altitude)",
     )
     ca.add_argument("--maxiter", type=int, default=100, help="SLSQP iterations per orbit")
     ca.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes")

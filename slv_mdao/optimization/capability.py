@@ -16,8 +16,10 @@ per phase), the kind SLSQP solves to a tight tolerance in a few dozen iterations
 (central finite-difference totals, as the certificate), where a GA would need thousands
 of evaluations per orbit and would still leave the payload a few tenths of a percent
 short. It starts from the run's own ascent and payload; a start that stops short is
-resumed once from its end, as in the certificate. An orbit the vehicle cannot reach with
-any payload is a row with ``feasible = false``.
+resumed once from its end, as in the certificate; the start itself counts (at the run's
+own orbit it is the run's feasible design, so the chart never falls below the run there
+when SLSQP stalls on the flight-path-angle constraint). An orbit the vehicle cannot
+reach with any payload SLSQP finds is a row with ``feasible = false``.
 
 The orbits are independent: they run over a local process pool or the MPI ranks
 (:func:`slv_mdao.optimization.parallel.map_items`). The output folder (default
@@ -162,6 +164,11 @@ def _max_payload(case: Case, upper: float, maxiter: int) -> dict[str, Any]:
             **parallel.problem_kwargs(),
         )
         prob.model.approx_totals(method="fd", step=1e-6, form="central")
+        if _attempt == 0:  # the start: at the run's own orbit, the run's design (feasible)
+            prob.run_model()
+            res0 = results_of(prob, c)
+            if is_feasible(res0["constraints"]):
+                best = {"payload": float(prob.get_val(PAYLOAD)[0]), "res": res0}
         with contextlib.redirect_stdout(io.StringIO()):
             converged = prob.run_driver().success is not False
         payload = float(prob.get_val(PAYLOAD)[0])
@@ -240,7 +247,8 @@ def capability(
     progress : bool
         One line per orbit on standard error.
     bounds : list of str or None
-        ``NAME=LO:HI`` bounds of ascent variables (:func:`~slv_mdao.optimization.study.with_bounds`).
+        ``NAME=LO:HI`` bounds of ascent variables
+        (:func:`~slv_mdao.optimization.study.with_bounds`).
 
     Returns
     -------
@@ -288,9 +296,7 @@ def capability(
             rows[row["index"]] = row
             if progress and parallel.is_root():
                 where = ", ".join(f"{a}={row[a]:g}" for a in points[0])
-                what = (
-                    f"{row['payload_mass_kg']:.2f} kg" if row["feasible"] else row["reason"]
-                )
+                what = f"{row['payload_mass_kg']:.2f} kg" if row["feasible"] else row["reason"]
                 print(
                     f"orbit {len(rows)}/{len(points)} ({where}): {what}, "
                     f"{row['evaluations']:,} evaluations, {row['wall_time_s']:.1f} s",

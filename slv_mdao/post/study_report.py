@@ -1,9 +1,10 @@
-"""The report of a trade study (``study.md``) and of a performance chart (``capability``).
+"""The report of a trade study (``study.md``) and the figure of a performance chart.
 
-``write_study_report`` reads ``study.json`` of a study folder and writes ``study.md`` with
-the figures of :mod:`slv_mdao.post.plots.study`: the gross-mass map over the grid with the
-best motor pair as regions, each pair's feasibility edge, and the gross mass against each
-varied quantity, one curve per pair.
+:func:`write_study_report` reads ``study.json`` of a study folder and writes ``study.md``
+with the figures of :mod:`slv_mdao.post.plots.study` in ``figures/``: the gross-mass map
+over the grid with the best motor pair as regions, each pair's feasibility edge, and the
+gross mass against each varied quantity, one curve per pair; then the table of the
+points and, for each pair, where it is feasible.
 """
 
 from __future__ import annotations
@@ -13,21 +14,31 @@ from pathlib import Path
 from typing import Any
 
 from slv_mdao.errors import InputError
-from slv_mdao.names import (
-    STUDY_JSON,
+from slv_mdao.names import CAPABILITY_FIGURE, FIGURES_DIR, STUDY_CSV, STUDY_JSON, STUDY_REPORT
+from slv_mdao.post.plots.study import (
+    all_pairs,
+    axis_title,
+    label,
+    pair_masses,
+    pair_of,
+    plot_capability,
+    plot_mass_against,
+    plot_pair_edges,
+    plot_study_map,
 )
 
-#: Units shown for the varied mission fields (SI inside; km for altitudes).
-DISPLAY = {
-    "payload_mass": ("payload mass", "kg", 1.0),
-    "orbit_altitude": ("circular altitude", "km", 1e-3),
-    "inclination": ("inclination", "deg", 1.0),
+#: The figures of a study report: file stem -> (function, caption).
+STUDY_FIGURES = {
+    "study_map": (
+        plot_study_map,
+        "Gross mass of the best design over the grid, best pair as regions",
+    ),
+    "study_edges": (plot_pair_edges, "Where each motor pair is feasible, and its edge"),
+    "study_mass": (
+        plot_mass_against,
+        "Gross mass against each varied quantity, one curve per pair",
+    ),
 }
-
-
-def label(name: str) -> tuple[str, str, float]:
-    """``(label, unit, scale)`` of a varied field for tables and axes."""
-    return DISPLAY.get(name, (name.replace("_", " "), "", 1.0))
 
 
 def read_study(folder: Path) -> dict[str, Any]:
@@ -42,28 +53,179 @@ def read_study(folder: Path) -> dict[str, Any]:
         return json.loads((Path(folder) / STUDY_JSON).read_text())
     except (OSError, ValueError) as exc:
         raise InputError(
-            "command line", "run_dir", str(folder), f"no readable {STUDY_JSON}: {exc}"
+            "command line", "run_dir", str(folder), f"no readable {STUDY_JSON} ({exc})"
         ) from None
 
 
-def _pair(r: dict[str, Any]) -> str:
-    return f"{r['stage1_motor']}+{r['stage2_motor']}" if r.get("feasible") else "-"
+def _v(name: str, value: float) -> str:
+    return f"{value * label(name)[2]:g}"
 
 
 def format_study(study: dict[str, Any]) -> str:
     """A table of the study's rows, for the terminal."""
     names = [a["name"] for a in study["axes"]]
-    head = [f"{label(n)[0]} [{label(n)[1]}]" for n in names]
     lines = [
         f"study: {study['points_done']}/{study['points']} points, "
         f"{sum(bool(r['feasible']) for r in study['rows'])} feasible, "
         f"{study['evaluations']:,} evaluations, {study['wall_time_s']:.1f} s"
         + (f" -> {study['out_dir']}" if "out_dir" in study else ""),
-        "  ".join(f"{h:>22}" for h in head) + f"{'pair':>8}{'gross mass [kg]':>17}  tightest",
+        "".join(f"{axis_title(n):>24}" for n in names)
+        + f"{'pair':>8}{'gross mass [kg]':>17}  tightest constraints",
     ]
     for r in study["rows"]:
-        vals = "  ".join(f"{r[n] * label(n)[2]:>22.6g}" for n in names)
+        vals = "".join(f"{_v(n, r[n]):>24}" for n in names)
         gm = f"{r['gross_mass_kg']:17,.1f}" if r["feasible"] else f"{'infeasible':>17}"
         tight = ", ".join(r.get("tightest") or {}) if r["feasible"] else r.get("reason", "")
-        lines.append(f"{vals}{_pair(r):>8}{gm}  {tight}")
+        lines.append(f"{vals}{pair_of(r) or '-':>8}{gm}  {tight}")
     return "\n".join(lines)
+
+
+def pair_ranges(study: dict[str, Any]) -> dict[str, dict[tuple[float, ...], float | None]]:
+    """For each pair and each value of the other axes: the largest feasible first-axis value.
+
+    With a payload axis first, the largest payload each pair was found to carry at each
+    altitude (``None``: not feasible at any payload there): the pair's edge in numbers.
+    """
+    names = [a["name"] for a in study["axes"]]
+    out: dict[str, dict[tuple[float, ...], float | None]] = {}
+    for p in all_pairs(study):
+        edge: dict[tuple[float, ...], float | None] = {}
+        for r in study["rows"]:
+            key = tuple(r[n] for n in names[1:])
+            ok = pair_masses(r).get(p) is not None or pair_of(r) == p
+            cur = edge.get(key)
+            edge[key] = (
+                max(cur, r[names[0]]) if (ok and cur is not None) else (r[names[0]] if ok else cur)
+            )
+        out[p] = edge
+    return out
+
+
+def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
+    """The lines of ``study.md``."""
+    names = [a["name"] for a in study["axes"]]
+    rows = study["rows"]
+    feas = [r for r in rows if r["feasible"]]
+    lines = [
+        "# Trade study",
+        "",
+        f"Case `{study['case']}`, objective `{study['objective']}`, "
+        f"{study['algorithm']} {study['pop_size']} x {study['generations']} (seed "
+        f"{study['seed']}) at each point"
+        + (
+            f", then a certificate of every candidate pair ({study['certify']['starts']} "
+            f"SLSQP start(s), {study['certify']['maxiter']} iterations)"
+            if study.get("certify")
+            else ""
+        )
+        + ".",
+        "",
+        "Varied: "
+        + "; ".join(
+            f"{axis_title(a['name'])} = " + ", ".join(_v(a["name"], v) for v in a["values"])
+            for a in study["axes"]
+        )
+        + f" ({study['points']} points, {study['points_done']} done, {len(feas)} feasible; "
+        f"{study['evaluations']:,} evaluations, wall time {study['wall_time_s']:.0f} s).",
+        "",
+    ]
+    if study.get("limits_following_mission"):
+        lines += [
+            "The case file's "
+            + ", ".join(f"`{k}`" for k in study["limits_following_mission"])
+            + " follow each point's orbit (circular speed and altitude of that point).",
+            "",
+        ]
+    if study.get("overrides"):
+        lines += ["Overrides: " + ", ".join(f"`{o}`" for o in study["overrides"]), ""]
+    for stem, (_fn, caption) in STUDY_FIGURES.items():
+        if stem in figures:
+            lines += [f"![{caption}]({figures[stem]})", "", f"*{caption}.*", ""]
+    lines += [
+        "## Points",
+        "",
+        "| # | "
+        + " | ".join(axis_title(n) for n in names)
+        + " | pair | gross mass [kg] | tightest constraints (g) | at a bound | evaluations |",
+        "|" + "---|" * (len(names) + 6),
+    ]
+    for r in rows:
+        tight = ", ".join(f"{k} {v:+.2g}" for k, v in (r.get("tightest") or {}).items())
+        gm = f"{r['gross_mass_kg']:,.1f}" if r["feasible"] else f"infeasible: {r.get('reason', '')}"
+        lines.append(
+            f"| {r['index']} | "
+            + " | ".join(_v(n, r[n]) for n in names)
+            + f" | {pair_of(r) or '-'} | {gm} | {tight} | {' '.join(r.get('at_bounds') or [])} "
+            f"| {r['evaluations']:,} |"
+        )
+    lines += ["", f"Every row, with its run folder: `{STUDY_CSV}`.", ""]
+    edges = pair_ranges(study)
+    if edges:
+        first = names[0]
+        others = names[1:]
+        lines += [
+            "## Where each pair stops being feasible",
+            "",
+            f"The largest {label(first)[0]} [{label(first)[1]}] at which each pair was "
+            "found feasible"
+            + (" at each " + ", ".join(label(n)[0] for n in others) if others else "")
+            + " ('-': at none).",
+            "",
+        ]
+        keys = sorted({k for e in edges.values() for k in e})
+        head = [
+            ", ".join(f"{_v(n, v)} {label(n)[1]}" for n, v in zip(others, k, strict=True)) or "all"
+            for k in keys
+        ]
+        lines += ["| pair | " + " | ".join(head) + " |", "|" + "---|" * (len(keys) + 1)]
+        for p, e in edges.items():
+            cells = [_v(first, e[k]) if e.get(k) is not None else "-" for k in keys]
+            lines.append(f"| {p} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return lines
+
+
+def write_study_report(folder: Path, svg: bool = False) -> Path:
+    """``study.md`` and its figures (``figures/``) of a study folder; returns the path."""
+    folder = Path(folder)
+    study = read_study(folder)
+    fig_dir = folder / FIGURES_DIR
+    fig_dir.mkdir(exist_ok=True)
+    figures: dict[str, str] = {}
+    for stem, (fn, _caption) in STUDY_FIGURES.items():
+        if stem == "study_map" and len(study["axes"]) != 2:
+            continue
+        if not study["rows"]:
+            continue
+        fig = fn(study)
+        fig.savefig(fig_dir / f"{stem}.png", dpi=110)
+        if svg:
+            fig.savefig(fig_dir / f"{stem}.svg")
+        figures[stem] = f"{FIGURES_DIR}/{stem}.png"
+    path = folder / STUDY_REPORT
+    path.write_text("\n".join(study_markdown(study, figures)))
+    return path
+
+
+def format_capability(table: dict[str, Any]) -> str:
+    """The performance chart as a table, for the terminal."""
+    names = [a["name"] for a in table["axes"]]
+    m1, m2 = table["motors"]
+    lines = [
+        f"capability of the vehicle {m1}+{m2} of {table['run_dir']} (payload "
+        f"{table['run_payload_kg']:g} kg in its run) -> {table.get('out_dir', '')}",
+        "".join(f"{axis_title(n):>24}" for n in names) + f"{'payload [kg]':>14}  tightest",
+    ]
+    for r in table["rows"]:
+        pay = f"{r['payload_mass_kg']:14.2f}" if r["feasible"] else f"{'none':>14}"
+        tight = ", ".join(r.get("tightest") or {}) if r["feasible"] else r["reason"]
+        lines.append("".join(f"{_v(n, r[n]):>24}" for n in names) + f"{pay}  {tight}")
+    return "\n".join(lines)
+
+
+def write_capability_figure(table: dict[str, Any], out: Path) -> Path:
+    """``capability.png``: payload against altitude, one curve per inclination."""
+    fig = plot_capability(table)
+    path = Path(out) / CAPABILITY_FIGURE
+    fig.savefig(path, dpi=110)
+    return path
