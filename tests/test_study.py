@@ -1,0 +1,274 @@
+"""Trade studies: grid specs, bad input, the physics over a 3 x 3 grid, kill and resume."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from slv_mdao.case import load_case
+from slv_mdao.cli.main import main
+from slv_mdao.feasibility import is_feasible
+from slv_mdao.names import (
+    CASE_FILE,
+    POINT_RESULT_FILE,
+    STUDY_CSV,
+    STUDY_JSON,
+    STUDY_POINTS_DIR,
+    STUDY_REPORT,
+)
+from slv_mdao.optimization.study import grid, parse_vary
+from slv_mdao.testing import PAPER_CASE
+
+EXE = str(Path(sys.executable).with_name("slv-mdao"))
+
+
+def env():
+    return dict(os.environ, OPENMDAO_REPORTS="0", MPLBACKEND="Agg")
+
+
+def one_pair_case(tmp_path: Path) -> Path:
+    """The paper's case with the paper's pair 12+22 as the only candidates."""
+    text = PAPER_CASE.read_text().replace(
+        "stage1_candidates = [11, 12, 13, 14]", "stage1_candidates = [12]"
+    )
+    text = text.replace(
+        "stage2_candidates = [21, 22, 23, 24, 25, 26, 27]", "stage2_candidates = [22]"
+    )
+    f = tmp_path / "pair.toml"
+    f.write_text(text)
+    return f
+
+
+def test_grid_specs():
+    ax = parse_vary("payload_mass=50:250:5")
+    assert ax.name == "payload_mass" and ax.values == (50.0, 100.0, 150.0, 200.0, 250.0)
+    alt = parse_vary("orbit_altitude=400e3,600e3,800e3")
+    assert alt.values == (4e5, 6e5, 8e5)
+    pts = grid([ax, alt])
+    assert len(pts) == 15 and pts[0] == {"payload_mass": 50.0, "orbit_altitude": 4e5}
+    assert pts[1] == {"payload_mass": 50.0, "orbit_altitude": 6e5}  # the last axis fastest
+
+
+@pytest.mark.parametrize(
+    "spec, needle",
+    [
+        ("payload_mass=50:250", "a:b:n"),
+        ("payload_mass", "NAME="),
+        ("stage1_motor=11,12", "not a [mission] field"),
+        ("safety_factor=1.2,1.5", "not a [mission] field"),
+        ("payload_mass=50:250:x", "not an integer"),
+        ("payload_mass=50:250:0", "n = 0"),
+        ("payload_mass=50,abc", "not a number"),
+        ("payload_mass=50,nan", "not finite"),
+        ("payload_mass=50,50", "twice"),
+        ("payload_mass=-5,50", "payload_mass = -5"),  # the range --set uses
+        ("orbit_altitude=600e3,5e9", "orbit_altitude = 5e+09"),
+        ("inclination=10,20", "needs a [site]"),  # a 2-D case has no inclination
+    ],
+)
+def test_bad_vary_is_refused_in_one_line(refused, tmp_path, spec, needle):
+    out = tmp_path / "study"
+    refused(["study", PAPER_CASE, "--vary", spec, "--out", out], "--vary", needle, absent=[out])
+
+
+def test_other_bad_study_input_is_refused(refused, tmp_path):
+    out = tmp_path / "study"
+    refused(["study", PAPER_CASE, "--out", out], "--vary", absent=[out])
+    refused(
+        [
+            "study",
+            PAPER_CASE,
+            "--vary",
+            "payload_mass=1,2",
+            "--vary",
+            "payload_mass=3",
+            "--out",
+            out,
+        ],
+        "--vary",
+        "twice",
+        absent=[out],
+    )
+    refused(
+        ["study", PAPER_CASE, "--vary", "payload_mass=1,2", "--bounds", "coast2_time=900:800"],
+        "--bounds",
+        "coast2_time=900:800",
+    )
+    refused(
+        ["study", PAPER_CASE, "--vary", "payload_mass=1,2", "--bounds", "gross_mass=1:2"],
+        "--bounds",
+        "not a continuous design variable",
+    )
+    refused(["study", PAPER_CASE, "--vary", "payload_mass=1,2", "--workers", "0"], "--workers")
+    full = tmp_path / "full"
+    full.mkdir()
+    (full / "notes.txt").write_text("mine")
+    refused(
+        ["study", PAPER_CASE, "--vary", "payload_mass=1,2", "--out", full],
+        "--out",
+        "not empty",
+        untouched=[full],
+    )
+    refused(["study", "--resume", full], "--resume", "holds no study", untouched=[full])
+
+
+@pytest.fixture(scope="module")
+def physics_study(tmp_path_factory):
+    """A 3 x 3 study of the paper's pair, each point certified (SLSQP to convergence)."""
+    tmp = tmp_path_factory.mktemp("physics")
+    case = one_pair_case(tmp)
+    out = tmp / "study"
+    argv = [
+        "study",
+        str(case),
+        "--vary=payload_mass=60:140:3",
+        "--vary=orbit_altitude=550e3:650e3:3",
+        "--bounds=coast2_time=200:800",
+        "--pop=10",
+        "--gen=2",
+        "--certify",
+        "--workers=2",
+        "--quiet",
+        f"--out={out}",
+    ]
+    assert main(argv) == 0
+    return out
+
+
+#: Gross mass may fall by this much between neighbouring points before it counts as a
+#: fall: the optimizer's convergence (SLSQP to 1e-8 on the scaled objective, about 0.2 kg).
+#: It may stay flat: where C3 (axial load at stage-2 burnout) binds, the mass above stage
+#: 2 is held at its minimum and a lighter payload only means a heavier third stage.
+MASS_TOL_KG = 1.0
+
+
+def test_gross_mass_grows_with_payload_and_altitude(physics_study):
+    study = json.loads((physics_study / STUDY_JSON).read_text())
+    assert study["complete"] and study["points_done"] == 9
+    rows = {(r["payload_mass"], r["orbit_altitude"]): r for r in study["rows"]}
+    payloads = sorted({k[0] for k in rows})
+    alts = sorted({k[1] for k in rows})
+    feasible = {k: r["gross_mass_kg"] for k, r in rows.items() if r["feasible"]}
+    assert len(feasible) >= 6, f"only {len(feasible)} feasible points"
+    checked = 0
+    for h in alts:
+        for a, b in zip(payloads, payloads[1:], strict=False):
+            if (a, h) in feasible and (b, h) in feasible:
+                assert feasible[(b, h)] >= feasible[(a, h)] - MASS_TOL_KG, (a, b, h)
+                checked += 1
+    for m in payloads:
+        for a, b in zip(alts, alts[1:], strict=False):
+            if (m, a) in feasible and (m, b) in feasible:
+                assert feasible[(m, b)] >= feasible[(m, a)] - MASS_TOL_KG, (m, a, b)
+                checked += 1
+    assert checked >= 6
+
+
+def test_best_pair_is_feasible_at_its_point(physics_study):
+    from slv_mdao.model.results import evaluate
+
+    study = json.loads((physics_study / STUDY_JSON).read_text())
+    for r in study["rows"]:
+        if not r["feasible"]:
+            continue
+        key = f"{r['stage1_motor']}-{r['stage2_motor']}"
+        assert r["pairs"][key] is not None
+        folder = physics_study / r["run_dir"]
+        if r["source"] == "certificate":
+            design = json.loads((folder / "certificate" / "certificate.json").read_text())["best"][
+                "design"
+            ]
+        else:
+            design = json.loads((folder / "result.json").read_text())["best"]["design"]
+        case = load_case(folder / CASE_FILE)
+        _, res = evaluate(case.with_overrides({k: repr(v) for k, v in design.items()}))
+        assert is_feasible(res["constraints"]), r["index"]
+        assert res["gross_mass_kg"] == pytest.approx(r["gross_mass_kg"], rel=1e-9)
+        assert case.mission["payload_mass"] == r["payload_mass"]
+        assert case.mission["orbit_altitude"] == r["orbit_altitude"]
+
+
+def test_study_files_and_report(physics_study, capsys):
+    with (physics_study / STUDY_CSV).open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 9
+    for col in ("payload_mass", "orbit_altitude", "stage1_motor", "stage2_motor"):
+        assert col in rows[0]
+    for col in ("gross_mass_kg", "feasible", "tightest", "evaluations", "wall_time_s", "run_dir"):
+        assert col in rows[0]
+    assert all((physics_study / r["run_dir"] / POINT_RESULT_FILE).is_file() for r in rows)
+    assert main(["report", str(physics_study)]) == 0
+    text = (physics_study / STUDY_REPORT).read_text()
+    for fig in ("study_map", "study_edges", "study_mass"):
+        assert (physics_study / "figures" / f"{fig}.png").stat().st_size > 10_000
+        assert f"figures/{fig}.png" in text
+    assert "Where each pair stops being feasible" in text
+
+
+def test_a_point_that_fails_is_a_row_and_never_stops_the_study(tmp_path, monkeypatch):
+    import slv_mdao.optimization.run as run
+    from slv_mdao.optimization.study import run_study
+
+    def broken(case, **kwargs):
+        if case.mission["payload_mass"] == 2.0:
+            raise FloatingPointError("the model blew up")
+        return real(case, **kwargs)
+
+    real = run.optimize
+    monkeypatch.setattr(run, "optimize", broken)
+    case = load_case(PAPER_CASE).with_settings(pop_size=4, generations=1)
+    study = run_study(case, [parse_vary("payload_mass=1,2")], out_dir=tmp_path / "s")
+    bad = study["rows"][1]
+    assert study["complete"] and len(study["rows"]) == 2
+    assert bad["feasible"] is False and "FloatingPointError: the model blew up" in bad["reason"]
+    assert study["rows"][0]["status"] == "finished"
+
+
+def test_a_killed_study_resumes_point_by_point(tmp_path):
+    out = tmp_path / "study"
+    cmd = [EXE, "study", str(PAPER_CASE), "--vary=payload_mass=80:120:3", "--pop=10", "--gen=2"]
+    cmd += ["--workers=1", "--quiet", "--no-report", f"--out={out}"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env())
+    first = out / STUDY_POINTS_DIR / "0" / POINT_RESULT_FILE
+    try:
+        t0 = time.time()
+        while time.time() - t0 < 300 and proc.poll() is None and not first.is_file():
+            time.sleep(0.05)
+        assert first.is_file(), proc.stderr.read().decode() if proc.poll() is not None else ""
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    partial = json.loads((out / STUDY_JSON).read_text())
+    assert not partial["complete"] and 1 <= partial["points_done"] < 3
+    kept = first.stat().st_mtime_ns
+    r = subprocess.run(
+        [EXE, "study", "--resume", str(out), "--quiet", "--no-report"],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr
+    study = json.loads((out / STUDY_JSON).read_text())
+    assert study["complete"] and [row["index"] for row in study["rows"]] == [0, 1, 2]
+    assert [row["payload_mass"] for row in study["rows"]] == [80.0, 100.0, 120.0]
+    assert first.stat().st_mtime_ns == kept  # the finished point was not run again
+    assert all(row["status"] == "finished" for row in study["rows"])
+    # a finished study resumes to itself; another flag with --resume is refused
+    r = subprocess.run(
+        [EXE, "study", "--resume", str(out), "--vary", "payload_mass=1"],
+        env=env(),
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "--vary" in r.stderr
