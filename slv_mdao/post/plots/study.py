@@ -135,7 +135,10 @@ def plot_study_map(study: dict[str, Any], title: str | None = None) -> Figure:
         ax.clabel(cs, fmt=lambda v: f"{v:,.0f}", fontsize=7)
     from matplotlib.patches import Patch
 
-    handles = [Patch(color=(*colors[p][:3], 0.45), label=f"pair {p}") for p in pairs]
+    shown = {pair_of(r) for r in study["rows"]} - {None}
+    handles = [
+        Patch(color=(*colors[p][:3], 0.45), label=f"pair {p} best") for p in pairs if p in shown
+    ]
     handles.append(Patch(facecolor=(0.85, 0.85, 0.85), hatch="//", label="no feasible design"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.set_xlim(xe[0], xe[-1])

@@ -1,0 +1,89 @@
+"""The performance chart of a fixed vehicle: payload against circular altitude."""
+
+import csv
+import json
+
+import pytest
+
+from slv_mdao.case import load_case
+from slv_mdao.cli.main import main
+from slv_mdao.names import CAPABILITY_CSV, CAPABILITY_FIGURE, CAPABILITY_JSON
+from slv_mdao.optimization.capability import STAGE3_VARIABLES, fixed_vehicle
+from slv_mdao.optimization.run import optimize
+from slv_mdao.testing import PAPER_CASE
+
+
+@pytest.fixture(scope="module")
+def converged_run(tmp_path_factory):
+    """A run of the paper's pair to its optimum: 4,000 evaluations, four SLSQP polishes.
+
+    The payload at the run's orbit equals the run's payload only for a run at its optimum
+    (a vehicle with a third stage larger than needed carries more), hence the budget.
+    """
+    tmp = tmp_path_factory.mktemp("capability")
+    text = PAPER_CASE.read_text().replace(
+        "stage1_candidates = [11, 12, 13, 14]", "stage1_candidates = [12]"
+    )
+    text = text.replace(
+        "stage2_candidates = [21, 22, 23, 24, 25, 26, 27]", "stage2_candidates = [22]"
+    )
+    case_file = tmp / "pair.toml"
+    case_file.write_text(text)
+    out = tmp / "run"
+    res = optimize(
+        load_case(case_file), pop_size=10, generations=400, seed=2, out_dir=out, progress=False
+    )
+    assert res["best"] is not None
+    return out, res
+
+
+def test_fixed_vehicle_pins_the_motors_and_the_third_stage(paper_case):
+    design = {n: v.initial for n, v in paper_case.variables.items()}
+    design.update(stage1_motor=13, stage2_motor=23, motor_length=1.1)
+    c = fixed_vehicle(paper_case, design)
+    assert [m.id for m in c.candidates["stage1_motor"]] == [13]
+    assert [m.id for m in c.candidates["stage2_motor"]] == [23]
+    for n in STAGE3_VARIABLES:
+        v = c.variables[n]
+        assert v.lower == v.upper == v.initial == design[n]
+    for n in ("coast2_time", "alpha_max"):
+        assert c.variables[n].lower < c.variables[n].upper  # the ascent stays free
+
+
+def test_payload_falls_with_altitude_and_matches_the_run(converged_run, capsys):
+    run_dir, res = converged_run
+    argv = ["capability", str(run_dir), "--vary=orbit_altitude=550e3,600e3", "--workers=2"]
+    assert main([*argv, "--quiet"]) == 0
+    out = run_dir / "capability"
+    table = json.loads((out / CAPABILITY_JSON).read_text())
+    rows = {r["orbit_altitude"]: r for r in table["rows"]}
+    assert rows[550e3]["feasible"] and rows[600e3]["feasible"]
+    # a lower orbit takes less energy: the same vehicle carries more
+    assert rows[550e3]["payload_mass_kg"] > rows[600e3]["payload_mass_kg"] + 1.0
+    # at the run's own orbit the run's payload, within 1 %
+    assert rows[600e3]["payload_mass_kg"] == pytest.approx(100.0, rel=0.01)
+    assert table["motors"] == [12, 22]
+    assert table["stage3"] == {n: res["best"]["design"][n] for n in STAGE3_VARIABLES}
+    with (out / CAPABILITY_CSV).open() as fh:
+        assert len(list(csv.DictReader(fh))) == 2
+    assert (out / CAPABILITY_FIGURE).stat().st_size > 10_000
+    assert "payload" in capsys.readouterr().out
+
+
+def test_bad_capability_input_is_refused(refused, converged_run, tmp_path):
+    run_dir, _ = converged_run
+    out = tmp_path / "cap"
+    refused(
+        ["capability", run_dir, "--vary", "payload_mass=50,60", "--out", out],
+        "--vary",
+        "varies the orbit only",
+        absent=[out],
+    )
+    refused(
+        ["capability", run_dir, "--vary", "orbit_altitude=1e3", "--out", out],
+        "--vary",
+        "orbit_altitude = 1000",
+        absent=[out],
+    )
+    refused(["capability", tmp_path, "--vary", "orbit_altitude=6e5"], "run_dir", "holds no run")
+    refused(["capability", run_dir, "--vary", "orbit_altitude=6e5", "--maxiter", "0"], "--maxiter")
