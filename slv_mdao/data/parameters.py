@@ -25,6 +25,11 @@ from __future__ import annotations
 import math
 
 from slv_mdao.data.constraints import BY_LIMIT, CONSTRAINT_TABLE
+from slv_mdao.data.dispersions import (
+    DISPERSIONS,
+    FACTOR_VALUE_RANGE,
+    OFFSET_VALUE_RANGE,
+)
 from slv_mdao.data.ranges import ISP_SLIPS, Range
 
 INF = math.inf
@@ -297,6 +302,11 @@ PARAMETER_RANGES: dict[str, Range] = {
     "max_sharpness": _r(
         0.0, 1e3, "1/month", "sharpness of the smooth maximum: > 0 (0 is no maximum)", lo_open=True
     ),
+    # --- dispersion factors and offsets (nominal 1 and 0; slv_mdao.data.dispersions)
+    **{
+        d.input: FACTOR_VALUE_RANGE if d.kind == "factor" else OFFSET_VALUE_RANGE
+        for d in DISPERSIONS
+    },
 }
 
 #: Numeric ``[mission]`` fields: name -> Range.

@@ -66,6 +66,7 @@ import numba
 import numpy as np
 
 from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
+from slv_mdao.data.dispersions import DISPERSIONS
 from slv_mdao.data.earth import G0, MU_EARTH, R_EARTH
 from slv_mdao.trajectory.atmosphere import MODEL_CODES, properties
 from slv_mdao.trajectory.pitch_program import pitch_program
@@ -600,6 +601,11 @@ SCALAR_INPUTS.update(
         "maneuver_param": (0.319, None, "launch manoeuvre parameter a_m (Eq. 26)"),
     }
 )
+# Dispersion inputs of a Monte Carlo analysis (slv_mdao.data.dispersions): factors of
+# nominal value 1 and offsets of nominal value 0, which leave the nominal flight unchanged.
+SCALAR_INPUTS.update(
+    {d.input: (d.nominal, d.units, f"dispersion {d.kind}: {d.desc}") for d in DISPERSIONS}
+)
 
 
 def _check_choice(name: str, value: str, choices: Mapping[str, int]) -> int:
@@ -636,21 +642,31 @@ def kernel_arguments(
     def stage(field: str) -> np.ndarray:
         return np.array([val[f"stage{i}_{field}"] for i in (1, 2, 3)])
 
+    gross, prop, thrust, burn = _dispersed_stages(val, stage)
+    if val["drag_coefficient_factor"] != 1.0:
+        cd = cd * val["drag_coefficient_factor"]
+    if val["lift_slope_factor"] != 1.0:
+        cl = cl * val["lift_slope_factor"]
+    if val["density_factor"] != 1.0:
+        # the forces are q S C with q = rho V^2 / 2: a density bias f is the reference
+        # area times f (the dynamic-pressure output is scaled back by dispersed_outputs)
+        sref = sref * val["density_factor"]
+
     steps_arr = np.asarray(steps, dtype=np.int64)
     if steps_arr.shape != (7,):
         raise ValueError("steps must hold 7 integers (one per phase)")
     return (
-        stage("gross_mass"),
-        stage("propellant_mass"),
-        stage("thrust"),
-        stage("burn_time"),
+        gross,
+        prop,
+        thrust,
+        burn,
         stage("exit_area"),
         val["upper_mass"],
         val["fairing_mass"],
-        val["vertical_time"],
-        val["pitchover_end_time"],
-        val["coast1_time"],
-        val["coast2_time"],
+        val["vertical_time"] + val["vertical_time_offset"],
+        val["pitchover_end_time"] + val["pitchover_end_time_offset"],
+        val["coast1_time"] + val["coast1_time_offset"],
+        val["coast2_time"] + val["coast2_time_offset"],
         np.radians(val["alpha_max"]),
         val["maneuver_param"],
         mach_grid,
@@ -665,6 +681,50 @@ def kernel_arguments(
         _check_choice("fairing_jettison", fairing_jettison, FAIRING_CODES),
         steps_arr,
     )
+
+
+def _dispersed_stages(val: Mapping[str, float], stage) -> tuple[np.ndarray, ...]:
+    """Flown gross and propellant masses, thrust and burn time of the three stages.
+
+    The dispersion factors of :mod:`slv_mdao.data.dispersions`: thrust ``T f_isp f_T``,
+    burn time ``t_b f_tb / f_T``, propellant ``m_p f_mp``, gross mass
+    ``m_g + (f_i - 1)(m_g - m_p) + (f_mp - 1) m_p``; all factors 1 give the nominal
+    numbers bit for bit.
+    """
+    gross = stage("gross_mass")
+    prop = stage("propellant_mass")
+    f_isp = stage("isp_factor")
+    f_t = stage("thrust_factor")
+    f_tb = stage("burn_time_factor")
+    f_i = stage("inert_mass_factor")
+    f_mp = stage("propellant_mass_factor")
+    thrust = stage("thrust") * f_isp * f_t
+    burn = stage("burn_time") * f_tb / f_t
+    gross = gross + (f_i - 1.0) * (gross - prop) + (f_mp - 1.0) * prop
+    prop = prop * f_mp
+    return gross, prop, thrust, burn
+
+
+def dispersed_outputs(outputs: dict[str, float], inputs: Mapping[str, Any]) -> dict[str, float]:
+    """Scale the dynamic pressure of a flight by its density factor (both kernels).
+
+    The kernels fly a density bias ``f`` as the reference area times ``f``
+    (:func:`kernel_arguments`), which gives the forces exactly; the largest dynamic
+    pressure is then ``f`` times the kernel's (``f`` is constant over the flight).
+    """
+    f = float(np.asarray(inputs.get("density_factor", 1.0)).ravel()[0])
+    if f != 1.0:
+        outputs["max_dynamic_pressure"] *= f
+    return outputs
+
+
+def dispersed_series(series: dict[str, np.ndarray], inputs: Mapping[str, Any]) -> None:
+    """Scale the density and dynamic-pressure columns of a time series by the density factor."""
+    f = float(np.asarray(inputs.get("density_factor", 1.0)).ravel()[0])
+    if f != 1.0:
+        for name in ("density", "q"):
+            if name in series:
+                series[name] = series[name] * f
 
 
 def simulate(
@@ -715,12 +775,15 @@ def simulate(
         ),
         bool(record),
     )
-    outputs = {name: float(out[i]) for i, name in enumerate(OUTPUT_NAMES)}
+    outputs = dispersed_outputs(
+        {name: float(out[i]) for i, name in enumerate(OUTPUT_NAMES)}, inputs
+    )
     series = None
     if record:
         series = {name: ts[:, j].copy() for j, name in enumerate(TIMESERIES_NAMES)}
         for name in ("gamma", "alpha", "range_angle"):
             series[name] = np.degrees(series[name])
+        dispersed_series(series, inputs)
     return outputs, series
 
 

@@ -98,6 +98,8 @@ from slv_mdao.trajectory.kernel import (
     _bilinear,
     _gravity,
     _locate,
+    dispersed_outputs,
+    dispersed_series,
     kernel_arguments,
     phase_plan,
 )
@@ -752,7 +754,9 @@ def simulate3d(
         if in_plane
         else np.zeros(3),
     )
-    outputs = {name: float(out[i]) for i, name in enumerate(OUTPUT_NAMES_3D)}
+    outputs = dispersed_outputs(
+        {name: float(out[i]) for i, name in enumerate(OUTPUT_NAMES_3D)}, inputs
+    )
     series = None
     if record:
         series = {name: ts[:, j].copy() for j, name in enumerate(TIMESERIES_NAMES_3D)}
@@ -767,4 +771,5 @@ def simulate3d(
             "inertial_azimuth",
         ):
             series[name] = np.degrees(series[name])
+        dispersed_series(series, inputs)
     return outputs, series
