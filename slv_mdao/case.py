@@ -34,6 +34,8 @@ from slv_mdao.data.constraints import (
     active_constraints,
     mission_limits,
 )
+from slv_mdao.data.dispersions import BY_KEY as DISPERSION_BY_KEY
+from slv_mdao.data.dispersions import default_sigmas, sigma_range
 from slv_mdao.data.earth import (
     LAUNCH_DIRECTIONS,
     circular_speed,
@@ -253,6 +255,9 @@ class Case:
     #: ground, resolved), ``inertial_azimuth`` (deg or None), ``direction``,
     #: ``azimuth_source`` ('inclination' or 'case file')
     site: dict[str, Any] = field(default_factory=dict)
+    #: 1-sigma of every dispersed quantity (``[dispersions]`` over the defaults of
+    #: :mod:`slv_mdao.data.dispersions`), read by ``slv-mdao dispersions``
+    dispersions: dict[str, float] = field(default_factory=default_sigmas)
 
     def motor_index(self, slot: str, motor_id: int) -> int:
         """0-based index of catalog ``motor_id`` in the ordered candidates of ``slot``."""
@@ -570,6 +575,7 @@ def parse_case(
             "optimizer",
             "paper_reference",
             "site",
+            "dispersions",
         }
     )
     title = top.get("title", "untitled case", (str,), "a string")
@@ -587,6 +593,7 @@ def parse_case(
     optimizer = _parse_optimizer(source, top.get("optimizer", {}))
     paper = _parse_paper_reference(source, top.get("paper_reference", {}), catalog)
     site = _parse_site(source, top.get("site", None), mission, model, "site" in data)
+    dispersions = _parse_dispersions(source, top.get("dispersions", {}))
     top.finish()
     return Case(
         source=source,
@@ -609,7 +616,24 @@ def parse_case(
         document=document,
         allow_import=allow_import,
         site=site,
+        dispersions=dispersions,
     )
+
+
+def _parse_dispersions(source: str, table: Any) -> dict[str, float]:
+    """``[dispersions]``: the 1-sigma of each dispersed quantity, in its valid range.
+
+    Keys are those of :data:`~slv_mdao.data.dispersions.DISPERSIONS` (relative sigmas
+    for the factors, seconds for the event times); a key not given keeps its documented
+    default.
+    """
+    reader = _Reader(source, table, "dispersions")
+    reader.check_known(set(DISPERSION_BY_KEY))
+    sigmas = default_sigmas()
+    for key in list(reader.table):
+        sigmas[key] = reader.number(key, positive=False, rng=sigma_range(DISPERSION_BY_KEY[key]))
+    reader.finish()
+    return sigmas
 
 
 def _parse_mission(source: str, table: Any) -> tuple[str, dict[str, float]]:

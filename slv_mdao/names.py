@@ -41,6 +41,15 @@ CERTIFICATE_FIGURE = "certificate.png"
 PAIRS_DIR = "pairs"
 PAIR_RESULT_FILE = "pair.json"
 
+#: ``slv-mdao dispersions RUN_DIR``: the summary (JSON) in the run folder, and the folder
+#: of its samples (every sample's inputs and outputs, CSV) and figures.
+DISPERSIONS_FILE = "dispersions.json"
+DISPERSIONS_DIR = "dispersions"
+DISPERSION_SAMPLES_FILE = "samples.csv"
+#: The non-dominated designs of a multi-objective run (CSV) and its front figure.
+PARETO_FILE = "pareto.csv"
+PARETO_FIGURE = "pareto.png"
+
 #: Built-in objectives: name -> promoted output of the model it minimizes.
 BUILTIN_OBJECTIVE_OUTPUTS: dict[str, str] = {
     "gross_mass": "gross_mass",

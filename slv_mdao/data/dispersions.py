@@ -203,3 +203,12 @@ def sigma_range(d: Dispersion) -> Range:
 def default_sigmas() -> dict[str, float]:
     """``[dispersions]`` key -> default 1-sigma."""
     return {d.key: d.default_sigma for d in DISPERSIONS}
+
+
+#: Constraints that say the target orbit is reached (``slv_mdao.data.constraints`` ids),
+#: those of the case's target mode that apply: the paper's C1 (speed), C2 (altitude) and
+#: C7 (flight-path angle within its tolerance), the orbit mode's O1-O3 (perigee and apogee
+#: within the altitude tolerance, eccentricity) and I1 (inclination within its tolerance).
+#: A sample reaches orbit when its flight ends normally (kernel status 0) and all of these
+#: hold; the other constraints (loads, dynamic pressure, Mach) are reported one by one.
+ORBIT_CONSTRAINT_IDS: tuple[str, ...] = ("C1", "C2", "C7", "O1", "O2", "O3", "I1")

@@ -1,0 +1,431 @@
+"""Monte Carlo dispersion analysis of a run's best design (``slv-mdao dispersions RUN_DIR``).
+
+The best design of a run folder (``result.json``) is built once; every sample draws the
+dispersion factors and offsets of :mod:`slv_mdao.data.dispersions` (``1 + sigma z`` for a
+factor, ``sigma z`` for an offset, ``z`` standard normal from numpy's seeded
+``Generator``, the 1-sigma values of the case's ``[dispersions]``) and flies the vehicle
+with them. The vehicle itself (motor sizes, geometry, aerodynamic tables) is the nominal
+one: the dispersions are those of the flown hardware and atmosphere, so only the flight
+and what follows from it (the injection orbit and the flight's constraints) change; the
+design constraints (length, diameters, catalog comparisons) keep their nominal margins.
+
+Each sample is flown by the model's own trajectory component at the nominal trajectory
+inputs with the sample's dispersion inputs, then the injection orbit
+(:func:`~slv_mdao.trajectory.orbit.injection_orbit`, :func:`~slv_mdao.trajectory.orbit.orbit_plane`)
+and the constraints (:func:`~slv_mdao.data.constraints.margin`) are evaluated with the
+same functions as the model's components (a full model run per sample would rebuild the
+aerodynamic tables, ~4.7 ms against ~0.6 ms). ``tests/test_dispersions.py`` checks that a
+sample equals a full model run with the same inputs, and that zero sigmas give the
+nominal flight exactly.
+
+A sample reaches orbit when its flight ends normally (kernel status 0) and every
+constraint of :data:`~slv_mdao.data.dispersions.ORBIT_CONSTRAINT_IDS` that the case
+applies holds (the one feasibility rule, :mod:`slv_mdao.feasibility`). A flight that
+fails (any exception of the kernel, a crash, a NaN) is recorded and counts as not
+reaching orbit and as exceeding every constraint it cannot evaluate.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import openmdao.api as om
+
+from slv_mdao.case import Case, load_case
+from slv_mdao.data.constraints import CONSTRAINT_TABLE, margin
+from slv_mdao.data.dispersions import DISPERSIONS, ORBIT_CONSTRAINT_IDS
+from slv_mdao.errors import InputError
+from slv_mdao.feasibility import FEASIBILITY_TOL
+from slv_mdao.model.problem import build_problem
+from slv_mdao.model.results import json_safe, trajectory_inputs
+from slv_mdao.names import (
+    CASE_FILE,
+    DISPERSION_SAMPLES_FILE,
+    DISPERSIONS_DIR,
+    DISPERSIONS_FILE,
+    MOTOR_SLOTS,
+    RESULT_FILE,
+)
+from slv_mdao.optimization.runfolder import FolderLock, lock_owner, write_json_atomic
+from slv_mdao.trajectory.orbit import injection_orbit, orbit_plane
+
+#: Largest number of samples of one analysis (a memory and time bound: 10**6 samples are
+#: about 10 minutes of flights and a 0.5 GB CSV).
+MAX_SAMPLES = 1_000_000
+#: Default number of samples: the probability of orbit to +-2 % (95 %) at p = 0.5.
+DEFAULT_SAMPLES = 2000
+
+#: Outputs of the injection orbit (OrbitComp) recomputed for every sample.
+ORBIT_OUTPUTS = (
+    "semi_major_axis",
+    "eccentricity",
+    "semi_latus_rectum",
+    "perigee_altitude",
+    "apogee_altitude",
+)
+#: Injection quantities summarized by mean and 3-sigma, JSON key -> model output.
+INJECTION_SUMMARY = {
+    "perigee_altitude_m": "perigee_altitude",
+    "apogee_altitude_m": "apogee_altitude",
+    "inclination_deg": "inclination",
+}
+#: Peak loads summarized, JSON key -> model output.
+LOAD_SUMMARY = {
+    "max_dynamic_pressure_Pa": "max_dynamic_pressure",
+    "max_axial_load_factor": "max_axial_load_factor",
+    "max_normal_load_factor": "max_normal_load_factor",
+}
+
+
+def sample_inputs(sigmas: Mapping[str, float], n: int, seed: int) -> np.ndarray:
+    """The dispersion inputs of ``n`` samples, one row each, columns of ``DISPERSIONS``.
+
+    Parameters
+    ----------
+    sigmas : Mapping
+        ``[dispersions]`` key -> 1-sigma (:attr:`Case.dispersions`).
+    n : int
+        Number of samples.
+    seed : int
+        Seed of numpy's ``default_rng``: the same seed gives the same samples, and the
+        first ``n`` samples of a larger analysis are those of a smaller one.
+
+    Returns
+    -------
+    ndarray (n, len(DISPERSIONS))
+        ``nominal + sigma z`` (a factor ``1 + sigma z``, an offset ``sigma z``); a zero
+        sigma gives the nominal value exactly.
+    """
+    rng = np.random.default_rng(seed)
+    z = rng.standard_normal((n, len(DISPERSIONS)))
+    nominal = np.array([d.nominal for d in DISPERSIONS])
+    sigma = np.array([float(sigmas[d.key]) for d in DISPERSIONS])
+    return nominal + sigma * z
+
+
+def problem_at(case: Case, design: Mapping[str, Any]) -> om.Problem:
+    """The case's problem at a recorded design (motor ids, continuous values), run once."""
+    overrides = {}
+    for k, v in design.items():
+        if k in MOTOR_SLOTS:
+            overrides[k] = str(int(v))
+        elif k in case.variables:  # recorded values may sit a rounding error outside
+            var = case.variables[k]
+            overrides[k] = repr(min(max(float(v), var.lower), var.upper))
+    prob = build_problem(case.with_overrides(overrides))
+    prob.run_model()
+    return prob
+
+
+class FlightSampler:
+    """Fly dispersed samples of one built design (the nominal problem after ``run_model``).
+
+    Parameters
+    ----------
+    prob : om.Problem
+        The design's problem, run once (its trajectory inputs are the nominal ones).
+    case : Case
+        Its case (the active constraints, the target mode, the Earth model).
+    """
+
+    def __init__(self, prob: om.Problem, case: Case) -> None:
+        self.case = case
+        self.flight = prob.model.trajectory.flight
+        self.nominal_inputs = trajectory_inputs(prob)
+        self.three_d = hasattr(prob.model, "orbit_plane")
+        self.target_inclination = float(case.mission.get("inclination") or 0.0)
+        self.specs = [c for c in CONSTRAINT_TABLE if c.output in case.constraint_names]
+        self.flight_outputs = tuple(self.flight._output_table())
+        self.plane_outputs = ("inclination", "raan", "inclination_error") if self.three_d else ()
+        flown = set(self.flight_outputs) | set(ORBIT_OUTPUTS) | set(self.plane_outputs)
+        # the constraint component's own inputs (its units): quantities not flown, limits
+        self.fixed: dict[str, np.ndarray] = {}
+        for c in self.specs:
+            for name in (c.quantity, c.limit_name, c.reference):
+                if name is not None and name not in flown:
+                    self.fixed[name] = np.asarray(prob.get_val(f"constraints.{name}")).copy()
+        self.targets = tuple(c.output for c in self.specs if c.id in ORBIT_CONSTRAINT_IDS)
+        #: column names of one sample's outputs, in order
+        self.columns = (
+            *self.flight_outputs,
+            *ORBIT_OUTPUTS,
+            *self.plane_outputs,
+            *(c.output for c in self.specs),
+            "orbit",
+            "error",
+        )
+
+    def fly(self, row: np.ndarray) -> dict[str, Any]:
+        """One sample: its dispersion inputs (a row of :func:`sample_inputs`) to outputs.
+
+        Returns
+        -------
+        dict
+            Every name of :attr:`columns`: the flight, orbit and constraint values (NaN if
+            the flight failed), ``orbit`` (1 reached, 0 not) and ``error`` (empty, or the
+            failure).
+        """
+        inputs = dict(self.nominal_inputs)
+        for d, v in zip(DISPERSIONS, row, strict=True):
+            inputs[d.input] = np.array([v])
+        res: dict[str, Any] = {}
+        error = ""
+        try:
+            out: dict[str, Any] = {}
+            self.flight.compute(inputs, out)
+            res = {k: np.asarray(out[k], dtype=float).reshape(1) for k in self.flight_outputs}
+            res.update(
+                injection_orbit(
+                    res["final_altitude"], res["final_velocity"], res["final_flight_path_angle"]
+                )
+            )
+            if self.three_d:
+                plane = orbit_plane(
+                    res["final_latitude"],
+                    res["final_inertial_azimuth"],
+                    res["final_inertial_longitude"],
+                )
+                res.update(plane)
+                res["inclination_error"] = plane["inclination"] - self.target_inclination
+            values = {**self.fixed, **res}
+            for c in self.specs:
+                res[c.output] = margin(
+                    c,
+                    values[c.quantity],
+                    values[c.limit_name] if c.limit_name is not None else None,
+                    values[c.reference] if c.reference is not None else None,
+                )
+        except Exception as exc:  # noqa: BLE001 - a failed flight is a sample, never a crash
+            error = f"{type(exc).__name__}: {exc}".replace("\n", " ")
+            res = {}
+        flat = {
+            k: float(np.asarray(res[k]).ravel()[0]) if k in res else math.nan
+            for k in self.columns[:-2]
+        }
+        ok = (
+            not error
+            and flat.get("status") == 0.0
+            and all(flat[t] <= FEASIBILITY_TOL for t in self.targets)
+        )
+        flat["orbit"] = 1 if ok else 0
+        flat["error"] = error
+        return flat
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (95 % by default).
+
+    Parameters
+    ----------
+    successes, n : int
+        Successes and trials (``n >= 1``).
+    z : float
+        Standard normal quantile of the confidence (1.96: 95 %).
+    """
+    p = successes / n
+    den = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _stats(values: np.ndarray) -> dict[str, Any]:
+    v = values[np.isfinite(values)]
+    if v.size == 0:
+        return {"n": 0, "mean": None, "std": None, "three_sigma": None, "min": None, "max": None}
+    std = float(np.std(v, ddof=1)) if v.size > 1 else 0.0
+    return {
+        "n": int(v.size),
+        "mean": float(np.mean(v)),
+        "std": std,
+        "three_sigma": 3.0 * std,
+        "min": float(np.min(v)),
+        "max": float(np.max(v)),
+    }
+
+
+def check_samples(n: int, flag: str = "--samples") -> int:
+    """``n`` as a number of samples, ``1 <= n <= MAX_SAMPLES`` (else an ``InputError``)."""
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_SAMPLES:
+        raise InputError("command line", flag, n, f"must be an integer in [1, {MAX_SAMPLES}]")
+    return n
+
+
+def read_best_design(run_dir: Path) -> tuple[Case, dict[str, Any]]:
+    """The run folder's own case and the best design of its ``result.json``.
+
+    Raises
+    ------
+    InputError
+        When the folder holds no ``case.toml`` or ``result.json``, or no feasible best
+        design.
+    """
+    case_path = run_dir / CASE_FILE
+    result_path = run_dir / RESULT_FILE
+    for path in (case_path, result_path):
+        if not path.is_file():
+            raise InputError("command line", "run_dir", str(run_dir), f"holds no {path.name}")
+    import json
+
+    try:
+        result = json.loads(result_path.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(str(result_path), "result.json", str(result_path), str(exc)) from None
+    best = result.get("best") if isinstance(result, dict) else None
+    if not isinstance(best, dict) or not isinstance(best.get("design"), dict):
+        raise InputError(
+            str(result_path), "best", None, "the run found no feasible design to disperse"
+        )
+    return load_case(case_path), dict(best["design"])
+
+
+def run_dispersions(
+    run_dir: str | Path,
+    samples: int = DEFAULT_SAMPLES,
+    seed: int = 1,
+    overwrite: bool = False,
+    sigmas: Mapping[str, float] | None = None,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """Fly ``samples`` dispersed copies of a run's best design; write and return the summary.
+
+    Writes ``RUN_DIR/dispersions.json`` (the summary) and ``RUN_DIR/dispersions/samples.csv``
+    (every sample's dispersion inputs and outputs, one row each, written as it is flown).
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run folder of ``slv-mdao optimize`` (its ``case.toml`` and ``result.json``).
+    samples : int
+        Number of samples.
+    seed : int
+        Seed of the samples.
+    overwrite : bool
+        Replace an earlier analysis of the folder (else refused).
+    sigmas : Mapping or None
+        1-sigma values overriding the case's ``[dispersions]`` (tests, studies).
+    progress : bool
+        Print a line every 10 % of the samples.
+
+    Raises
+    ------
+    InputError
+        A folder that is not a finished run, a live run in it, an earlier analysis without
+        ``overwrite``, a bad number of samples.
+    """
+    run_dir = Path(run_dir)
+    check_samples(samples)
+    case, design = read_best_design(run_dir)
+    summary_path = run_dir / DISPERSIONS_FILE
+    out_dir = run_dir / DISPERSIONS_DIR
+    if (summary_path.exists() or out_dir.exists()) and not overwrite:
+        raise InputError(
+            "command line",
+            "run_dir",
+            str(run_dir),
+            f"holds an earlier analysis ({DISPERSIONS_FILE}); pass --overwrite to replace it",
+        )
+    owner = lock_owner(run_dir)
+    if owner is not None:
+        raise InputError(
+            "command line", "run_dir", str(run_dir), f"in use by slv-mdao process {owner}"
+        )
+    sig = dict(case.dispersions if sigmas is None else {**case.dispersions, **sigmas})
+    with FolderLock(run_dir):
+        t0 = time.perf_counter()
+        prob = problem_at(case, design)
+        sampler = FlightSampler(prob, case)
+        nominal = sampler.fly(np.array([d.nominal for d in DISPERSIONS]))
+        values = sample_inputs(sig, samples, seed)
+        out_dir.mkdir(exist_ok=True)
+        summary_path.unlink(missing_ok=True)
+        table = _fly_all(sampler, values, out_dir / DISPERSION_SAMPLES_FILE, progress)
+        wall = time.perf_counter() - t0
+        summary = _summary(case, design, sampler, nominal, table, sig, samples, seed, wall)
+        summary["run_dir"] = str(run_dir)
+        write_json_atomic(summary_path, json_safe(summary))
+    return summary
+
+
+def _fly_all(
+    sampler: FlightSampler, values: np.ndarray, csv_path: Path, progress: bool
+) -> dict[str, np.ndarray]:
+    """Fly every row, appending each sample to the CSV as it is flown; the columns."""
+    inputs = [d.input for d in DISPERSIONS]
+    cols: dict[str, list] = {name: [] for name in (*inputs, *sampler.columns)}
+    n = len(values)
+    with open(csv_path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["sample", *inputs, *sampler.columns])
+        for i, row in enumerate(values):
+            res = sampler.fly(row)
+            writer.writerow([i, *(repr(float(v)) for v in row), *(res[c] for c in sampler.columns)])
+            for name, v in zip(inputs, row, strict=True):
+                cols[name].append(float(v))
+            for c in sampler.columns:
+                cols[c].append(res[c])
+            if progress and n >= 10 and (i + 1) % (n // 10) == 0:
+                print(f"dispersions: {i + 1}/{n} samples", flush=True)
+    return {k: np.asarray(v) for k, v in cols.items()}
+
+
+def _summary(
+    case: Case,
+    design: dict[str, Any],
+    sampler: FlightSampler,
+    nominal: dict[str, Any],
+    table: dict[str, np.ndarray],
+    sigmas: dict[str, float],
+    n: int,
+    seed: int,
+    wall: float,
+) -> dict[str, Any]:
+    reached = int(np.sum(table["orbit"]))
+    failed = int(np.sum(table["error"] != "")) + int(
+        np.sum((table["error"] == "") & (table["status"] != 0.0))
+    )
+    h = case.mission["orbit_altitude"]
+    tol = case.mission["altitude_tolerance"]
+    box = (table["perigee_altitude"] >= h - tol) & (table["apogee_altitude"] <= h + tol)
+    exceed = {
+        c.output: float(np.mean(~(table[c.output] <= FEASIBILITY_TOL))) for c in sampler.specs
+    }
+    injection = {
+        key: (_stats(table[out]) if out in table else None)
+        for key, out in INJECTION_SUMMARY.items()
+    }
+    lo, hi = wilson_interval(reached, n)
+    return {
+        "case": case.source,
+        "design": design,
+        "samples": n,
+        "seed": seed,
+        "sigmas": sigmas,
+        "dispersed_inputs": {d.key: d.input for d in DISPERSIONS},
+        "probability_of_orbit": reached / n,
+        "probability_of_orbit_95ci": [lo, hi],
+        "orbit_constraints": list(sampler.targets),
+        "probability_in_altitude_box": float(np.mean(box)),
+        "altitude_box_m": [h - tol, h + tol],
+        "failed_flights": failed,
+        "probability_of_exceedance": exceed,
+        "injection": injection,
+        "injection_note": None
+        if sampler.three_d
+        else "2-D flight over a non-rotating Earth: the orbit plane is not modelled, "
+        "so there is no inclination",
+        "peak_loads": {key: _stats(table[out]) for key, out in LOAD_SUMMARY.items()},
+        "nominal": nominal,
+        "limits": {name: float(np.ravel(v)[0]) for name, v in sampler.fixed.items()},
+        "wall_time_s": wall,
+        "files": {
+            "summary": DISPERSIONS_FILE,
+            "samples": f"{DISPERSIONS_DIR}/{DISPERSION_SAMPLES_FILE}",
+        },
+    }
