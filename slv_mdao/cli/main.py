@@ -1,4 +1,4 @@
-"""Command-line interface: ``slv-mdao evaluate | optimize | enumerate | aero | n2 | report``.
+"""Command-line interface: ``slv-mdao evaluate|optimize|enumerate|dispersions|aero|n2|report``.
 
 Bad input (a malformed case file, an unknown motor id, reversed bounds, a non-finite value,
 a flag out of range, an output path that cannot be written, a run folder that is not one)
@@ -334,6 +334,31 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_dispersions(args: argparse.Namespace) -> int:
+    """``dispersions``: Monte Carlo flights of a run's best design, summary and figures."""
+    from slv_mdao.optimization.dispersions import check_samples, run_dispersions
+    from slv_mdao.post.plots.dispersions import write_dispersion_figures
+
+    folder = check_input_folder(args.run_dir, "run_dir")
+    check_samples(args.samples)
+    summary = run_dispersions(
+        folder,
+        samples=args.samples,
+        seed=args.seed,
+        overwrite=args.overwrite,
+        progress=not args.quiet,
+    )
+    write_dispersion_figures(folder)
+    lo, hi = summary["probability_of_orbit_95ci"]
+    worst = max(summary["probability_of_exceedance"].items(), key=lambda kv: kv[1])
+    print(
+        f"{summary['samples']} samples (seed {summary['seed']}) in {summary['wall_time_s']:.1f} s: "
+        f"P(orbit) = {summary['probability_of_orbit']:.4f} (95 %: {lo:.4f}-{hi:.4f}); "
+        f"most exceeded {worst[0]} ({worst[1]:.3f}); wrote {folder / 'dispersions.json'}"
+    )
+    return 0
+
+
 class _OneLineParser(argparse.ArgumentParser):
     """An ``ArgumentParser`` whose errors are one line on stderr and exit code 2.
 
@@ -451,6 +476,20 @@ def build_parser() -> argparse.ArgumentParser:
     en.add_argument("--budget", type=int, default=None, help=argparse.SUPPRESS)
     en.add_argument("--quiet", action="store_true", help="no progress display")
     en.set_defaults(func=cmd_enumerate)
+
+    di = sub.add_parser(
+        "dispersions", help="Monte Carlo dispersion analysis of a run folder's best design"
+    )
+    di.add_argument("run_dir", help="run folder written by optimize")
+    di.add_argument(
+        "--samples", type=int, default=2000, help="number of dispersed flights (default 2000)"
+    )
+    di.add_argument("--seed", type=int, default=1, help="random seed of the samples")
+    di.add_argument(
+        "--overwrite", action="store_true", help="replace the folder's earlier analysis"
+    )
+    di.add_argument("--quiet", action="store_true", help="no progress display")
+    di.set_defaults(func=cmd_dispersions)
 
     ae = case_cmd("aero", "print (and plot) the aerodynamic tables of the case's vehicle")
     ae.add_argument(

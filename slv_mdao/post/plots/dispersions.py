@@ -1,0 +1,173 @@
+"""Figures of a dispersion analysis (``slv-mdao dispersions``): orbit, loads, perigee-apogee.
+
+* :func:`plot_injection_histograms`: histograms of the perigee and apogee altitudes at
+  injection (and of the inclination after a 3-D flight), with the target altitude box;
+* :func:`plot_load_histograms`: histograms of the peak dynamic pressure and axial and
+  normal load factors, with their limits;
+* :func:`plot_perigee_apogee`: the samples in the perigee-apogee plane with the
+  tolerance box of the target orbit, the samples that reach orbit in green.
+
+Each reads the columns of ``dispersions/samples.csv`` (:func:`read_samples`) and the
+summary ``dispersions.json``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from slv_mdao.names import DISPERSION_SAMPLES_FILE, DISPERSIONS_DIR, DISPERSIONS_FILE
+
+#: Figure files written in the analysis folder, name -> what.
+FIGURES = {
+    "injection_histograms.png": "perigee, apogee (and inclination) at injection",
+    "load_histograms.png": "peak dynamic pressure and load factors",
+    "perigee_apogee.png": "perigee against apogee with the tolerance box",
+}
+
+#: Peak loads drawn: column -> (label, scale, unit, limit input of the constraint).
+_LOADS = {
+    "max_dynamic_pressure": ("peak dynamic pressure", 1e-3, "kPa", "max_dynamic_pressure_limit"),
+    "max_axial_load_factor": ("peak axial load factor", 1.0, "-", "max_axial_load_factor_limit"),
+    "max_normal_load_factor": (
+        "peak normal load factor",
+        1.0,
+        "-",
+        "max_normal_load_factor_limit",
+    ),
+}
+
+
+def read_samples(path: str | Path) -> dict[str, np.ndarray]:
+    """The columns of a ``samples.csv`` (numbers as floats, ``error`` as strings)."""
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    head, body = rows[0], rows[1:]
+    cols: dict[str, np.ndarray] = {}
+    for j, name in enumerate(head):
+        vals = [r[j] for r in body]
+        if name == "error":
+            cols[name] = np.array(vals, dtype=object)
+        else:
+            cols[name] = np.array([float(v) if v != "" else np.nan for v in vals])
+    return cols
+
+
+def _finite(v: np.ndarray) -> np.ndarray:
+    return v[np.isfinite(v)]
+
+
+def plot_injection_histograms(samples: Mapping[str, np.ndarray], summary: Mapping) -> Figure:
+    """Histograms of perigee and apogee altitude (km) [and inclination], with the box."""
+    lo, hi = summary["altitude_box_m"]
+    panels = [("perigee_altitude", "perigee altitude"), ("apogee_altitude", "apogee altitude")]
+    if "inclination" in samples:
+        panels.append(("inclination", "inclination"))
+    fig = Figure(figsize=(4.2 * len(panels), 3.6), layout="constrained")
+    for k, (col, label) in enumerate(panels):
+        ax = fig.add_subplot(1, len(panels), k + 1)
+        if col == "inclination":
+            v = _finite(samples[col])
+            ax.set_xlabel("inclination (deg)")
+        else:
+            v = _finite(samples[col]) * 1e-3
+            ax.axvspan(lo * 1e-3, hi * 1e-3, color="tab:green", alpha=0.15, label="target box")
+            ax.set_xlabel(f"{label} (km)")
+        if v.size:
+            ax.hist(v, bins=40, color="tab:blue", alpha=0.8)
+            ax.axvline(float(np.mean(v)), color="k", lw=1.0, label="mean")
+            s = float(np.std(v))
+            for sign in (-1, 1):
+                ax.axvline(float(np.mean(v)) + 3 * sign * s, color="k", lw=0.8, ls="--")
+        ax.set_ylabel("samples")
+        ax.set_title(label)
+        ax.grid(True, alpha=0.3)
+        if k == 0:
+            ax.legend(fontsize=7)
+    fig.suptitle(
+        f"injection orbit, {summary['samples']} samples (dashed: mean +- 3 sigma); "
+        f"P(orbit) = {summary['probability_of_orbit']:.3f}"
+    )
+    return fig
+
+
+def plot_load_histograms(samples: Mapping[str, np.ndarray], summary: Mapping) -> Figure:
+    """Histograms of the peak loads, each with its constraint limit (red)."""
+    limits = summary.get("limits", {})
+    fig = Figure(figsize=(12.6, 3.6), layout="constrained")
+    for k, (col, (label, scale, unit, limit)) in enumerate(_LOADS.items()):
+        ax = fig.add_subplot(1, len(_LOADS), k + 1)
+        v = _finite(samples[col]) * scale
+        if v.size:
+            ax.hist(v, bins=40, color="tab:blue", alpha=0.8)
+        if limit in limits:
+            ax.axvline(limits[limit] * scale, color="tab:red", lw=1.5, label="limit")
+            ax.legend(fontsize=7)
+        ax.set_xlabel(f"{label} ({unit})")
+        ax.set_ylabel("samples")
+        ax.set_title(label)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"peak loads, {summary['samples']} samples")
+    return fig
+
+
+def plot_perigee_apogee(samples: Mapping[str, np.ndarray], summary: Mapping) -> Figure:
+    """Perigee against apogee altitude (km) of every sample, with the tolerance box."""
+    lo, hi = (x * 1e-3 for x in summary["altitude_box_m"])
+    fig = Figure(figsize=(6.4, 5.4), layout="constrained")
+    ax = fig.add_subplot()
+    rp = samples["perigee_altitude"] * 1e-3
+    ra = samples["apogee_altitude"] * 1e-3
+    ok = samples["orbit"] == 1
+    ax.scatter(ra[~ok], rp[~ok], s=4, color="tab:red", alpha=0.5, label="orbit not reached")
+    ax.scatter(ra[ok], rp[ok], s=4, color="tab:green", alpha=0.8, label="orbit reached")
+    ax.add_patch(
+        _rectangle(lo, hi, label=f"tolerance box ({lo:.0f}-{hi:.0f} km)"),
+    )
+    nom = summary.get("nominal", {})
+    if nom.get("apogee_altitude") is not None:
+        ax.plot(
+            nom["apogee_altitude"] * 1e-3,
+            nom["perigee_altitude"] * 1e-3,
+            "k*",
+            ms=12,
+            label="nominal",
+        )
+    ax.set_xlabel("apogee altitude (km)")
+    ax.set_ylabel("perigee altitude (km)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title(
+        f"P(orbit) = {summary['probability_of_orbit']:.3f}, "
+        f"P(in box) = {summary['probability_in_altitude_box']:.3f}"
+    )
+    return fig
+
+
+def _rectangle(lo: float, hi: float, label: str):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((lo, lo), hi - lo, hi - lo, fill=False, ec="k", lw=1.5, label=label)
+
+
+def write_dispersion_figures(run_dir: str | Path, dpi: int = 110) -> list[Path]:
+    """Write the three figures of a run folder's analysis into its ``dispersions/``."""
+    run_dir = Path(run_dir)
+    summary: dict[str, Any] = json.loads((run_dir / DISPERSIONS_FILE).read_text())
+    samples = read_samples(run_dir / DISPERSIONS_DIR / DISPERSION_SAMPLES_FILE)
+    out = []
+    for name, fn in zip(
+        FIGURES,
+        (plot_injection_histograms, plot_load_histograms, plot_perigee_apogee),
+        strict=True,
+    ):
+        path = run_dir / DISPERSIONS_DIR / name
+        fn(samples, summary).savefig(path, dpi=dpi)
+        out.append(path)
+    return out
