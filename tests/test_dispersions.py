@@ -1,0 +1,271 @@
+"""Tests of the Monte Carlo dispersion analysis (``slv-mdao dispersions``)."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slv_mdao.data.dispersions import DISPERSIONS, default_sigmas
+from slv_mdao.optimization.dispersions import (
+    FlightSampler,
+    problem_at,
+    run_dispersions,
+    sample_inputs,
+    wilson_interval,
+)
+from slv_mdao.post.plots.dispersions import FIGURES, read_samples
+
+GOLDEN = Path(__file__).parent / "golden" / "certified_optimum.json"
+ZERO = dict.fromkeys(default_sigmas(), 0.0)
+
+
+def _run_folder(folder: Path, case) -> Path:
+    """A run folder of the certified optimum: its case.toml and a result.json."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "case.toml").write_text(case.to_toml())
+    design = json.loads(GOLDEN.read_text())["design"]
+    (folder / "result.json").write_text(json.dumps({"best": {"design": design}}))
+    return folder
+
+
+@pytest.fixture(scope="module")
+def certified(paper_case):
+    """The certified optimum's problem (run once) and its sampler."""
+    design = json.loads(GOLDEN.read_text())["design"]
+    prob = problem_at(paper_case, design)
+    return prob, FlightSampler(prob, paper_case)
+
+
+def test_zero_sigmas_reproduce_the_nominal_flight_exactly(paper_case, tmp_path, certified):
+    prob, sampler = certified
+    folder = _run_folder(tmp_path / "run", paper_case)
+    summary = run_dispersions(folder, samples=6, seed=3, sigmas=ZERO)
+    rows = read_samples(folder / "dispersions" / "samples.csv")
+    assert len(rows["sample"]) == 6
+    for d in DISPERSIONS:  # every input at its nominal value, exactly
+        assert np.all(rows[d.input] == d.nominal)
+    names = [*sampler.flight_outputs, "perigee_altitude", "apogee_altitude", "eccentricity"]
+    names += list(paper_case.constraint_names)
+    for name in names:
+        nominal = float(np.ravel(prob.get_val(name))[0])
+        assert np.all(rows[name] == nominal), name  # bit for bit, not approximately
+        assert summary["nominal"][name] == nominal
+    assert summary["probability_of_orbit"] == 1.0  # the nominal optimum is feasible
+    assert summary["injection"]["perigee_altitude_m"]["std"] == 0.0
+
+
+def test_a_sample_is_the_full_model_with_the_same_inputs(paper_case, certified):
+    """The sampler's flight, orbit and constraints equal a full model run (set_val)."""
+    _, sampler = certified
+    row = sample_inputs(default_sigmas(), 3, seed=11)[2]
+    res = sampler.fly(row)
+    prob = problem_at(paper_case, json.loads(GOLDEN.read_text())["design"])
+    for d, v in zip(DISPERSIONS, row, strict=True):
+        prob.set_val(d.input, v)
+    prob.run_model()
+    for name in [*sampler.flight_outputs, "perigee_altitude", "apogee_altitude"] + list(
+        paper_case.constraint_names
+    ):
+        assert res[name] == pytest.approx(float(np.ravel(prob.get_val(name))[0]), rel=1e-12)
+    assert (
+        res["final_altitude"]
+        != sampler.fly(np.array([d.nominal for d in DISPERSIONS]))["final_altitude"]
+    )
+
+
+def test_each_dispersion_moves_the_flight(certified):
+    """No dispersion input is dead: one 3-sigma shift of each changes the flight."""
+    _, sampler = certified
+    nominal = np.array([d.nominal for d in DISPERSIONS])
+    base = sampler.fly(nominal)
+    for j, d in enumerate(DISPERSIONS):
+        row = nominal.copy()
+        row[j] += 3 * d.default_sigma
+        res = sampler.fly(row)
+        moved = [
+            k
+            for k in ("final_altitude", "final_velocity", "max_dynamic_pressure")
+            if res[k] != base[k]
+        ]
+        assert moved, d.input
+
+
+def test_density_factor_scales_the_dynamic_pressure_and_the_forces(certified):
+    """A density bias equals the same bias of CD and CL for the path, and scales q."""
+    _, sampler = certified
+    nominal = np.array([d.nominal for d in DISPERSIONS])
+    col = {d.input: j for j, d in enumerate(DISPERSIONS)}
+    a = nominal.copy()
+    a[col["density_factor"]] = 1.1
+    b = nominal.copy()
+    b[col["drag_coefficient_factor"]] = 1.1
+    b[col["lift_slope_factor"]] = 1.1
+    ra, rb = sampler.fly(a), sampler.fly(b)
+    assert ra["final_velocity"] == pytest.approx(rb["final_velocity"], rel=1e-12)
+    assert ra["max_dynamic_pressure"] == pytest.approx(1.1 * rb["max_dynamic_pressure"], rel=1e-12)
+
+
+def test_samples_are_seeded_and_nested():
+    a = sample_inputs(default_sigmas(), 50, seed=4)
+    assert np.array_equal(a, sample_inputs(default_sigmas(), 50, seed=4))
+    assert not np.array_equal(a, sample_inputs(default_sigmas(), 50, seed=5))
+    assert np.array_equal(a[:20], sample_inputs(default_sigmas(), 20, seed=4))
+    sig = np.array([d.default_sigma for d in DISPERSIONS])
+    z = (sample_inputs(default_sigmas(), 20000, seed=1) - [d.nominal for d in DISPERSIONS]) / sig
+    np.testing.assert_allclose(z.std(axis=0), 1.0, atol=0.02)
+    np.testing.assert_allclose(z.mean(axis=0), 0.0, atol=0.03)
+
+
+def _normal_cdf(x: float) -> float:
+    return 0.5 * (1.0 + math.erf(x / math.sqrt(2.0)))
+
+
+def test_probability_converges_like_one_over_sqrt_n():
+    """A linear margin of one normal factor: P = Phi(a); the error shrinks as 1/sqrt(N)."""
+    sigma = 0.01
+    a = 0.7
+    p = _normal_cdf(a)
+    j = [d.key for d in DISPERSIONS].index("stage3_isp")
+    sig = dict(ZERO, stage3_isp=sigma)
+    rms = {}
+    for n in (100, 1000, 10000):
+        err = []
+        for seed in range(60):
+            f = sample_inputs(sig, n, seed)[:, j]
+            hits = int(np.sum(f - 1.0 <= a * sigma))  # margin linear in the factor
+            lo, hi = wilson_interval(hits, n, z=3.89)  # 99.99 %
+            assert lo <= p <= hi, (n, seed)
+            err.append(hits / n - p)
+        rms[n] = float(np.sqrt(np.mean(np.square(err))))
+        # the binomial standard error sqrt(p (1 - p) / N), within the spread of 60 seeds
+        assert rms[n] == pytest.approx(math.sqrt(p * (1 - p) / n), rel=0.3)
+    assert rms[100] / rms[10000] == pytest.approx(10.0, rel=0.4)
+
+
+def test_flown_probability_matches_the_analytic_one(certified):
+    """Through the flights: only stage 1's Isp dispersed, the lift-off T/W is linear in it,
+    so P(T/W >= c) is a normal CDF, which the flown estimate meets within its interval."""
+    _, sampler = certified
+    sigma = 0.01
+    j = [d.key for d in DISPERSIONS].index("stage1_isp")
+    nominal_tw = sampler.fly(np.array([d.nominal for d in DISPERSIONS]))["liftoff_thrust_to_weight"]
+    values = sample_inputs(dict(ZERO, stage1_isp=sigma), 400, seed=2)
+    tw = np.array([sampler.fly(r)["liftoff_thrust_to_weight"] for r in values])
+    # T/W = (T f - p0 A_e) / (m0 g0): linear in f; its slope from two exact flights
+    f1 = np.array([d.nominal for d in DISPERSIONS])
+    f1[j] = 1.01
+    slope = (sampler.fly(f1)["liftoff_thrust_to_weight"] - nominal_tw) / 0.01
+    np.testing.assert_allclose(tw, nominal_tw + slope * (values[:, j] - 1.0), rtol=1e-12)
+    c = nominal_tw + 0.5 * sigma * slope  # half a sigma above nominal
+    p = 1.0 - _normal_cdf(0.5)
+    hits = int(np.sum(tw >= c))
+    lo, hi = wilson_interval(hits, len(tw), z=3.29)
+    assert lo <= p <= hi
+
+
+def test_a_failed_flight_is_a_sample_not_a_crash(certified, monkeypatch):
+    _, sampler = certified
+
+    def boom(inputs, outputs):
+        raise FloatingPointError("kernel blew up")
+
+    monkeypatch.setattr(sampler.flight, "compute", boom)
+    res = sampler.fly(np.array([d.nominal for d in DISPERSIONS]))
+    assert res["orbit"] == 0
+    assert "kernel blew up" in res["error"]
+    assert math.isnan(res["final_altitude"])
+
+
+def test_cli_writes_summary_samples_and_figures(paper_case, tmp_path, capsys):
+    from slv_mdao.cli.main import main
+
+    folder = _run_folder(tmp_path / "run", paper_case)
+    assert main(["dispersions", str(folder), "--samples", "40", "--seed", "7", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    summary = json.loads((folder / "dispersions.json").read_text())
+    assert f"P(orbit) = {summary['probability_of_orbit']:.4f}" in out
+    assert summary["samples"] == 40 and summary["seed"] == 7
+    rows = read_samples(folder / "dispersions" / "samples.csv")
+    assert len(rows["sample"]) == 40
+    assert summary["probability_of_orbit"] == pytest.approx(np.mean(rows["orbit"]))
+    for name, p in summary["probability_of_exceedance"].items():
+        assert p == pytest.approx(np.mean(~(rows[name] <= 1e-6)))
+    assert summary["injection"]["apogee_altitude_m"]["three_sigma"] == pytest.approx(
+        3 * np.std(rows["apogee_altitude"], ddof=1)
+    )
+    for name in FIGURES:
+        assert (folder / "dispersions" / name).stat().st_size > 1000
+    # the same seed gives the same samples (reproducible), and they are kept on --overwrite
+    first = (folder / "dispersions" / "samples.csv").read_text()
+    assert (
+        main(
+            ["dispersions", str(folder), "--samples", "40", "--seed", "7", "--quiet", "--overwrite"]
+        )
+        == 0
+    )
+    assert (folder / "dispersions" / "samples.csv").read_text() == first
+
+
+def test_bad_input_is_refused(paper_case, tmp_path, refused):
+    folder = _run_folder(tmp_path / "run", paper_case)
+    refused(["dispersions", str(tmp_path / "nope")], "run_dir", "no such path")
+    refused(
+        ["dispersions", str(folder), "--samples", "0"],
+        "--samples",
+        "0",
+        absent=[folder / "dispersions.json"],
+    )
+    refused(["dispersions", str(folder), "--samples", "x"], "--samples", "'x'")
+    (folder / "result.json").write_text(json.dumps({"best": None}))
+    refused(
+        ["dispersions", str(folder)], "best", "no feasible design", absent=[folder / "dispersions"]
+    )
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    refused(["dispersions", str(empty)], "run_dir", "holds no case.toml")
+
+
+def test_an_earlier_analysis_is_not_replaced_silently(paper_case, tmp_path, refused):
+    folder = _run_folder(tmp_path / "run", paper_case)
+    run_dispersions(folder, samples=3, seed=1)
+    refused(
+        ["dispersions", str(folder), "--samples", "3"], "run_dir", "--overwrite", untouched=[folder]
+    )
+
+
+@pytest.mark.parametrize(
+    ("table", "needles"),
+    [
+        ("density = -0.1", ("dispersions.density", "-0.1")),
+        ("density = 0.5", ("dispersions.density", "0.5")),
+        ("coast2_time = 9.0", ("dispersions.coast2_time", "9.0")),
+        ("dnesity = 0.1", ("dispersions.dnesity", "did you mean 'density'")),
+        ('stage1_isp = "1 %"', ("dispersions.stage1_isp", "number")),
+    ],
+)
+def test_bad_dispersions_table_is_refused(paper_case_path, tmp_path, refused, table, needles):
+    case = tmp_path / "case.toml"
+    case.write_text(Path(paper_case_path).read_text() + f"\n[dispersions]\n{table}\n")
+    refused(["evaluate", str(case)], *needles)
+
+
+def test_dispersions_table_sets_the_sigmas(paper_case_path, tmp_path):
+    from slv_mdao.case import load_case
+
+    case = tmp_path / "case.toml"
+    case.write_text(Path(paper_case_path).read_text() + "\n[dispersions]\ndensity = 0.1\n")
+    c = load_case(case)
+    assert c.dispersions["density"] == 0.1
+    assert c.dispersions["stage1_isp"] == default_sigmas()["stage1_isp"]
+    # the effective case of a run folder keeps the table
+    assert load_case_from_text(c.to_toml(), tmp_path).dispersions == c.dispersions
+
+
+def load_case_from_text(text: str, folder: Path):
+    from slv_mdao.case import load_case
+
+    path = folder / "again.toml"
+    path.write_text(text)
+    return load_case(path)
