@@ -25,11 +25,13 @@ upstream hook (private)                public method of ours
 ``Driver._rec_mgr`` (its recorders)    :func:`recorders_of`
 ``Autoscaler._var_meta`` (scalers)     :class:`FlatAutoscaler` (``driver.autoscaler``)
 ``Survival._do`` (pymoo)               ``SurvivalBase.survive``
+``Sampling._do`` (pymoo)               ``SamplingBase.sample``
 ``Evaluator._eval`` (pymoo)            ``BatchEvaluatorBase.evaluate_batch``
 ``pymooDriver._problem_comm``          :func:`population_comm`
 SqliteRecorder's per-rank files        :func:`merge_rank_recordings`
 pymooDriver's ``name__i`` variables    :func:`pymoo_variable_name`
 SqliteRecorder's table layout          :func:`read_driver_cases`
+``pymooDriver._setup_driver`` checks   :class:`MixedMultiObjectiveMixin`
 the ``_auto_ivc.`` source prefix       :func:`is_automatic_ivc_output`
 =====================================  ==========================================
 """
@@ -48,9 +50,11 @@ from typing import Any
 
 import numpy as np
 import openmdao.api as om
+from openmdao.core.driver import Driver
 from openmdao.drivers.autoscalers.autoscaler import Autoscaler
 from openmdao.utils.record_util import create_local_meta
 from pymoo.core.evaluator import Evaluator
+from pymoo.core.sampling import Sampling
 from pymoo.core.survival import Survival
 
 
@@ -216,6 +220,41 @@ class GuardedDriverBase(om.pymooDriver):
     def driver_name(self) -> str:
         """Name of the driver in recorded case names."""
         return super()._get_name()
+
+
+class MixedMultiObjectiveMixin:
+    """Lets a pymooDriver subclass run MixedVariableGA on more than one objective.
+
+    ``pymooDriver._setup_driver`` (3.45) sets the driver's ``supports`` flags from the
+    optimizer's *name* and refuses a second objective unless the name is one of its
+    multi-objective algorithms (NSGA-II, ...), none of which takes integer variables, and
+    refuses integer variables unless the name is ``MixedVariableGA``: a mixed-variable
+    multi-objective problem is refused either way, although pymoo's ``MixedVariableGA``
+    solves it when given a multi-objective survival (rank and crowding, through
+    ``alg_settings``). Put first in the bases: ``class D(MixedMultiObjectiveMixin,
+    SomePymooDriver)``.
+    """
+
+    def _setup_driver(self, problem):
+        # Driver._setup_driver (the generic part: design variables, responses, scaling),
+        # then what pymooDriver._setup_driver does after it (its flags, _model_ran and the
+        # algorithm class), without the two refusals; tests/test_adapter.py compares the
+        # result with the stock method on a one-objective problem and checks that the
+        # stock method still ends with these statements.
+        Driver._setup_driver(self, problem)
+        self.supports._read_only = False
+        for key in (
+            "inequality_constraints",
+            "two_sided_constraints",
+            "equality_constraints",
+            "linear_constraints",
+            "multiple_objectives",
+            "integer_design_vars",
+        ):
+            self.supports[key] = True
+        self.supports._read_only = True
+        self._model_ran = False
+        self.alg_class = self.get_algorithm(self.options["optimizer"])
 
 
 class DesvarCopyPlan:
@@ -527,6 +566,19 @@ class SurvivalBase(Survival):
 
     def survive(self, problem, pop, n_survive):
         """The surviving individuals of ``pop`` (``n_survive`` of them)."""
+        raise NotImplementedError
+
+
+class SamplingBase(Sampling):
+    """pymoo ``Sampling`` whose initial designs come from the public method :meth:`sample`."""
+
+    def _do(self, problem, n_samples, *args, random_state=None, **kwargs):
+        # Sampling._do is pymoo's extension point for an initial sampling: Sampling.do
+        # calls it and wraps the designs into a Population; there is no public alternative.
+        return self.sample(problem, n_samples, random_state)
+
+    def sample(self, problem, n_samples: int, random_state) -> list:
+        """``n_samples`` designs (for a mixed-variable problem: dicts keyed by variable)."""
         raise NotImplementedError
 
 

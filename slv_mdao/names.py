@@ -49,6 +49,9 @@ DISPERSION_SAMPLES_FILE = "samples.csv"
 #: The non-dominated designs of a multi-objective run (CSV) and its front figure.
 PARETO_FILE = "pareto.csv"
 PARETO_FIGURE = "pareto.png"
+#: The single-objective runs of a multi-objective run (``ends/<objective>/``), whose best
+#: designs seed its first population.
+PARETO_ENDS_DIR = "ends"
 
 #: Built-in objectives: name -> promoted output of the model it minimizes.
 BUILTIN_OBJECTIVE_OUTPUTS: dict[str, str] = {

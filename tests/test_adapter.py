@@ -520,3 +520,99 @@ def test_merge_rank_recordings_keeps_the_unbroken_run_of_cases(small_run_dir, tm
     k = int(gone.rsplit("|", 1)[1])
     assert adapter.merge_rank_recordings(dst) == k
     assert adapter.read_driver_cases(dst) == adapter.read_driver_cases(src)[:k]
+
+
+def test_pymoo_sampling_calls_do():
+    """``Sampling._do``: what ``SamplingBase.sample`` returns is the initial population."""
+    from pymoo.core.sampling import Sampling
+
+    assert hasattr(Sampling, "_do"), "pymoo Sampling._do is gone"
+
+    class Fixed(adapter.SamplingBase):
+        def sample(self, problem, n_samples, random_state):
+            return np.full((n_samples, 2), 0.25)
+
+    from pymoo.problems import get_problem
+
+    pop = Fixed().do(get_problem("sphere", n_var=2), 4)
+    assert len(pop) == 4 and np.all(pop.get("X") == 0.25), "Sampling.do no longer calls _do"
+
+
+def _setup_flags(driver):
+    keys = (
+        "inequality_constraints",
+        "two_sided_constraints",
+        "equality_constraints",
+        "linear_constraints",
+        "multiple_objectives",
+        "integer_design_vars",
+    )
+    return {k: driver.supports[k] for k in keys}
+
+
+def test_mixed_multiobjective_setup_matches_the_stock_one_on_one_objective():
+    """``pymooDriver._setup_driver``: the mixin does what it does, without the refusals."""
+    src = inspect.getsource(om.pymooDriver._setup_driver)
+    for line in (
+        "super()._setup_driver(problem)",
+        "self._model_ran = False",
+        "self.alg_class = self.get_algorithm(opt)",
+        "self.supports['multiple_objectives'] = opt in _multi_obj_optimizers",
+    ):
+        assert line in src, f"upstream pymooDriver._setup_driver changed: {line!r} is gone"
+
+    class Mixed(adapter.MixedMultiObjectiveMixin, RobustPymooDriver):
+        pass
+
+    stock = RobustPymooDriver(optimizer="MixedVariableGA", disp=False)
+    ours = Mixed(optimizer="MixedVariableGA", disp=False)
+    ps, po = _tiny(stock), _tiny(ours)
+    ps.final_setup()
+    po.final_setup()
+    assert ours.alg_class is stock.alg_class
+    assert ours._model_ran is stock._model_ran is False
+    flags_s, flags_o = _setup_flags(stock), _setup_flags(ours)
+    assert flags_s.pop("multiple_objectives") is False
+    assert flags_o.pop("multiple_objectives") is True
+    assert flags_o == flags_s
+    assert list(ours._designvars) == list(stock._designvars)
+    assert list(ours._objs) == list(stock._objs)
+    assert list(ours._cons) == list(stock._cons)
+
+
+def test_mixed_multiobjective_runs_two_objectives_with_an_integer():
+    """Stock pymooDriver refuses MixedVariableGA with two objectives; the mixin runs it."""
+    from slv_mdao.optimization.pareto import FrontMixedVariableGA
+
+    def two(driver):
+        p = om.Problem(reports=False)
+        ivc = p.model.add_subsystem("ivc", om.IndepVarComp(), promotes=["*"])
+        ivc.add_output("x", 0.5)
+        ivc.add_discrete_output("k", 1)
+        p.model.add_subsystem("f1", om.ExecComp("y1 = x**2"), promotes=["*"])
+        p.model.add_subsystem("f2", om.ExecComp("y2 = (x - 1)**2"), promotes=["*"])
+        p.model.add_design_var("x", lower=0.0, upper=1.0)
+        p.model.add_design_var("k", lower=0, upper=3)
+        p.model.add_objective("y1")
+        p.model.add_objective("y2")
+        p.driver = driver
+        p.setup()
+        return p
+
+    stock = om.pymooDriver(optimizer="MixedVariableGA", disp=False)
+    with pytest.raises(RuntimeError, match="multiple objectives"):
+        two(stock).final_setup()
+
+    class Mixed(adapter.MixedMultiObjectiveMixin, RobustPymooDriver):
+        def get_algorithm(self, alg_name):
+            return FrontMixedVariableGA
+
+    drv = Mixed(optimizer="MixedVariableGA", disp=False)
+    drv.alg_settings["pop_size"] = 8
+    drv.run_settings["termination"] = ("n_gen", 5)
+    drv.run_settings["seed"] = 1
+    p = two(drv)
+    p.run_driver()
+    front = drv.pymoo_results.opt.get("F")
+    assert front.shape[1] == 2 and len(front) >= 2  # a front, not a single point
+    assert drv.iter_count > 8

@@ -212,7 +212,17 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
         given = [
             f
-            for f in ("case", "set", "pop", "gen", "seed", "out", "algorithm", "objective")
+            for f in (
+                "case",
+                "set",
+                "pop",
+                "gen",
+                "seed",
+                "out",
+                "algorithm",
+                "objective",
+                "objectives",
+            )
             if getattr(args, f) not in (None, [])
         ]
         if given or args.overwrite:
@@ -236,6 +246,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             raise InputError("command line", "case", None, "a case file or --resume RUN_DIR")
         if args.out is not None:
             check_output_folder(args.out, "--out")
+        if args.objectives is not None:
+            return _optimize_front(args)
         case = _load(args)
         result = optimize(
             case,
@@ -250,6 +262,37 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             write_report(Path(result["out_dir"]), allow_import=args.allow_import)
         print(format_summary(result, case))
     return 0 if result.get("best") is not None else 1
+
+
+def _optimize_front(args: argparse.Namespace) -> int:
+    """``optimize --objectives A,B[,C]``: the Pareto front, ``pareto.csv`` and its figure."""
+    from slv_mdao.optimization.pareto import (
+        default_front_dir,
+        format_front,
+        optimize_front,
+        parse_objectives,
+    )
+    from slv_mdao.post.plots.pareto import write_front_figure
+
+    objectives = parse_objectives(args.objectives)
+    if args.objective is not None:
+        raise InputError(
+            "command line", "--objective", args.objective, "not with --objectives (give one)"
+        )
+    case = _load(args).with_settings(seed=args.seed)
+    out = Path(args.out) if args.out is not None else default_front_dir(case, objectives)
+    result = optimize_front(
+        case,
+        objectives,
+        out,
+        progress=not args.quiet,
+        command=_command_line(args),
+        overwrite=args.overwrite,
+    )
+    if not args.no_report:
+        write_front_figure(out)
+    print(format_front(result))
+    return 0 if result["front"] else 1
 
 
 def cmd_enumerate(args: argparse.Namespace) -> int:
@@ -431,6 +474,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     op.add_argument("--algorithm", help="MixedVariableGA or PairNichingGA (default: case)")
     op.add_argument("--objective", help="objective name overriding the case's")
+    op.add_argument(
+        "--objectives",
+        metavar="A,B[,C]",
+        help="two or three of gross_mass, cost, development_time: the Pareto front "
+        "(pareto.csv and its figure; docs/uncertainty.md)",
+    )
     op.add_argument("--quiet", action="store_true", help="no progress display")
     op.add_argument("--no-report", action="store_true", help="do not write the report")
     op.set_defaults(func=cmd_optimize)

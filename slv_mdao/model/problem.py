@@ -67,6 +67,7 @@ def build_problem(
     reports: bool | str | None = False,
     fixed_motors: bool = False,
     constraint_upper: float = FEASIBILITY_TOL,
+    extra_objectives: tuple[str, ...] = (),
     **problem_kwargs: Any,
 ) -> om.Problem:
     """A set-up ``om.Problem`` of the case, with the initial design and parameters set.
@@ -94,6 +95,9 @@ def build_problem(
         ``CV`` is then zero exactly when the one rule calls a design feasible), or 0.0 for a
         gradient optimizer, which then stops within its own tolerance of 0 and is judged by
         the one rule afterwards.
+    extra_objectives : tuple of str
+        Built-in objectives minimized beside ``objective`` (a multi-objective run,
+        :mod:`slv_mdao.optimization.pareto`), each scaled like it.
 
     Raises
     ------
@@ -124,6 +128,9 @@ def build_problem(
         )
     out = objective_output(case, objective)
     prob.model.add_objective(out, ref=OBJECTIVE_REF.get(out, 1.0))
+    for extra in extra_objectives:
+        other = BUILTIN_OBJECTIVE_OUTPUTS[extra]
+        prob.model.add_objective(other, ref=OBJECTIVE_REF.get(other, 1.0))
     # pymooDriver lists the inequality constraints in the order they are added: the order
     # of case.constraint_names (table order), which the search's niche logic relies on
     for name in case.constraint_names:

@@ -46,9 +46,14 @@ from slv_mdao.names import (
     CERTIFICATE_FIGURE,
     CERTIFICATE_FILE,
     CERTIFICATE_REPORT,
+    DISPERSIONS_DIR,
+    DISPERSIONS_FILE,
     FIGURES_DIR,
     LOCK_FILE,
     PAIRS_DIR,
+    PARETO_ENDS_DIR,
+    PARETO_FIGURE,
+    PARETO_FILE,
     RECORDER_FILE,
     REPLAY_SOURCE_FILE,
     REPORT_FILE,
@@ -66,6 +71,12 @@ EXIT_INTERRUPTED = 130
 
 #: Files and folders a run or certificate writes; ``--overwrite`` removes these only.
 RUN_FOLDER_ENTRIES = (
+    # a multi-objective run's front and end runs, a dispersion analysis of the run's design
+    PARETO_FILE,
+    PARETO_FIGURE,
+    PARETO_ENDS_DIR,
+    DISPERSIONS_FILE,
+    DISPERSIONS_DIR,
     RECORDER_FILE,
     RECORDER_FILE + "-wal",
     RECORDER_FILE + "-shm",

@@ -1,0 +1,116 @@
+"""The Pareto front of a multi-objective run: objectives against each other, motor pairs labelled.
+
+Two objectives: one panel; three: the three pairs of objectives. Each front design is a
+point coloured by its motor pair (stage-1 + stage-2 catalog ids, named in the legend and
+written beside the first point of each pair); the single-objective optima of the run's
+``ends/`` are stars. Reads ``result.json`` (``front``, ``ends``) of the run folder.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from matplotlib.figure import Figure
+
+from slv_mdao.names import PARETO_FIGURE, RESULT_FILE
+
+#: Axis label of each objective output.
+LABELS = {
+    "gross_mass": "gross lift-off mass (kg)",
+    "total_cost": "total cost (MUSD)",
+    "development_time": "development time (months)",
+}
+
+
+def plot_front(result: Mapping[str, Any], run_dir: str | Path) -> Figure:
+    """Figure of the front of a multi-objective ``result.json``.
+
+    Parameters
+    ----------
+    result : mapping
+        ``result.json`` of ``slv-mdao optimize --objectives`` (``front``,
+        ``objective_outputs``, ``ends``).
+    run_dir : str or Path
+        Its run folder (the single-objective runs are in its ``ends/``).
+
+    Returns
+    -------
+    Figure
+        One panel per pair of objectives.
+    """
+    outs = list(result["objective_outputs"])
+    pairs = list(itertools.combinations(outs, 2))
+    front = result["front"]
+    fig = Figure(figsize=(6.4 * len(pairs), 5.0), layout="constrained")
+    motor_pairs = sorted({(r["stage1_motor"], r["stage2_motor"]) for r in front})
+    colors = {p: f"C{i % 10}" for i, p in enumerate(motor_pairs)}
+    for k, (a, b) in enumerate(pairs):
+        ax = fig.add_subplot(1, len(pairs), k + 1)
+        for p in motor_pairs:
+            rows = sorted(
+                (r for r in front if (r["stage1_motor"], r["stage2_motor"]) == p),
+                key=lambda r: r[a],
+            )
+            xs = [r[a] for r in rows]
+            ys = [r[b] for r in rows]
+            ax.plot(xs, ys, "o", color=colors[p], ms=5, label=f"motors {p[0]} + {p[1]}")
+            ax.annotate(
+                f"{p[0]}+{p[1]}",
+                (xs[0], ys[0]),
+                textcoords="offset points",
+                xytext=(6, 4),
+                fontsize=8,
+                color=colors[p],
+            )
+        for name, e in result.get("ends", {}).items():
+            out = dict(zip(result["objectives"], outs, strict=True))[name]
+            run = Path(run_dir) / e["run_dir"]
+            best = _best_of(run)
+            if best is None or out not in (a, b):
+                continue
+            ax.plot(
+                best[a],
+                best[b],
+                "*",
+                color="k",
+                ms=13,
+                mfc="none",
+                label=f"min {name} (single-objective run)",
+            )
+        ax.set_xlabel(LABELS.get(a, a))
+        ax.set_ylabel(LABELS.get(b, b))
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(
+        f"Pareto front: {result['front_size']} non-dominated feasible designs of "
+        f"{result['evaluations']} evaluations"
+    )
+    return fig
+
+
+def _best_of(run_dir: Path) -> dict[str, float] | None:
+    """The objective outputs of a single-objective run's best design, if it has one."""
+    path = run_dir / RESULT_FILE
+    if not path.is_file():
+        return None
+    best = json.loads(path.read_text()).get("best")
+    if not best:
+        return None
+    return {
+        "gross_mass": best["gross_mass_kg"],
+        "total_cost": best["total_cost_MUSD"],
+        "development_time": best["development_time_month"],
+    }
+
+
+def write_front_figure(run_dir: str | Path, dpi: int = 110) -> Path:
+    """Write ``pareto.png`` of a multi-objective run folder; its path."""
+    run_dir = Path(run_dir)
+    result = json.loads((run_dir / RESULT_FILE).read_text())
+    path = run_dir / PARETO_FIGURE
+    plot_front(result, run_dir).savefig(path, dpi=dpi)
+    return path
