@@ -11,11 +11,12 @@ from slv_mdao.data.dispersions import DISPERSIONS, default_sigmas
 from slv_mdao.optimization.dispersions import (
     FlightSampler,
     problem_at,
+    read_samples,
     run_dispersions,
     sample_inputs,
     wilson_interval,
 )
-from slv_mdao.post.plots.dispersions import FIGURES, read_samples
+from slv_mdao.post.plots.dispersions import FIGURES
 
 GOLDEN = Path(__file__).parent / "golden" / "certified_optimum.json"
 ZERO = dict.fromkeys(default_sigmas(), 0.0)

@@ -30,7 +30,9 @@ class ConstraintsComp(CheckedComponent):
     other phases fly at zero angle of attack, so the Mach number at ``t_m`` decides it
     (``docs/paper-comparison.md``). Limits are inputs (set from the case). Partials
     analytic and sparse (:func:`~slv_mdao.data.constraints.margin_partials`): each ``g``
-    depends on its quantity, its limit and its reference quantity only.
+    depends on its quantity, its limit and its reference quantity only, and on its required
+    margin ``m`` (input ``<output>_margin``, default 0: ``g + m``, a knock-down of the limit
+    for robust design, ``docs/uncertainty.md``; ``dg/dm = 1``).
 
     Options
     -------
@@ -70,6 +72,12 @@ class ConstraintsComp(CheckedComponent):
                     desc=f"{c.id} limit: {c.label} {c.relation}",
                 )
                 added.add(c.limit_name)
+            self.add_input(
+                c.margin_name,
+                val=0.0,
+                units=None,
+                desc=f"{c.id} required margin of the normalized g (knock-down; 0: none)",
+            )
             self.add_output(
                 c.output,
                 val=0.0,
@@ -79,15 +87,19 @@ class ConstraintsComp(CheckedComponent):
             self.declare_partials(
                 c.output, [n for n in (c.quantity, c.limit_name, c.reference) if n is not None]
             )
+            self.declare_partials(c.output, c.margin_name, val=1.0)
 
     def compute(self, inputs, outputs):
-        """G of every active constraint."""
+        """G of every active constraint, plus its required margin (0 by default)."""
         for c in self._specs:
-            outputs[c.output] = margin(
-                c,
-                inputs[c.quantity],
-                inputs[c.limit_name] if c.limit_name is not None else None,
-                inputs[c.reference] if c.reference is not None else None,
+            outputs[c.output] = (
+                margin(
+                    c,
+                    inputs[c.quantity],
+                    inputs[c.limit_name] if c.limit_name is not None else None,
+                    inputs[c.reference] if c.reference is not None else None,
+                )
+                + inputs[c.margin_name]
             )
 
     def compute_partials(self, inputs, partials):

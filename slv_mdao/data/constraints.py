@@ -133,6 +133,17 @@ class ConstraintSpec:
         return self.limit_input or self.limit
 
     @property
+    def margin_name(self) -> str:
+        """Input name of the constraint's required margin (knock-down) in ``ConstraintsComp``.
+
+        The constraint becomes ``g + m <= 0``: a margin ``m`` (default 0) of the normalized
+        ``g``, i.e. the limit knocked down by ``m`` (``q <= (1 - m) L`` for ``'<='``,
+        ``q >= (1 + m) L`` for ``'>='``, ``|q| <= sqrt(1 - m) L`` for ``'|<=|'``); robust
+        design, ``docs/uncertainty.md``.
+        """
+        return f"{self.output}_margin"
+
+    @property
     def limit_valid(self) -> Range:
         """``limit_range`` as a :class:`~slv_mdao.data.ranges.Range` in ``limit_units``."""
         lo, hi = self.limit_range

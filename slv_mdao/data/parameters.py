@@ -302,6 +302,18 @@ PARAMETER_RANGES: dict[str, Range] = {
     "max_sharpness": _r(
         0.0, 1e3, "1/month", "sharpness of the smooth maximum: > 0 (0 is no maximum)", lo_open=True
     ),
+    # --- required margins (knock-downs) of the constraints (robust design; default 0)
+    **{
+        c.margin_name: _r(
+            0.0,
+            0.5,
+            None,
+            "required margin of a normalized constraint g (g + m <= 0): >= 0 (0: the "
+            "nominal limit), below one half of the limit (a larger knock-down is another "
+            "limit, set in [constraints])",
+        )
+        for c in CONSTRAINT_TABLE
+    },
     # --- dispersion factors and offsets (nominal 1 and 0; slv_mdao.data.dispersions)
     **{
         d.input: FACTOR_VALUE_RANGE if d.kind == "factor" else OFFSET_VALUE_RANGE

@@ -12,11 +12,12 @@ design constraints (length, diameters, catalog comparisons) keep their nominal m
 Each sample is flown by the model's own trajectory component at the nominal trajectory
 inputs with the sample's dispersion inputs, then the injection orbit
 (:func:`~slv_mdao.trajectory.orbit.injection_orbit`, :func:`~slv_mdao.trajectory.orbit.orbit_plane`)
-and the constraints (:func:`~slv_mdao.data.constraints.margin`) are evaluated with the
-same functions as the model's components (a full model run per sample would rebuild the
-aerodynamic tables, ~4.7 ms against ~0.6 ms). ``tests/test_dispersions.py`` checks that a
-sample equals a full model run with the same inputs, and that zero sigmas give the
-nominal flight exactly.
+and the constraints (:func:`~slv_mdao.data.constraints.margin`, at the real limits:
+without the knock-downs of a robust design, :mod:`slv_mdao.optimization.robust`) are
+evaluated with the same functions as the model's components (a full model run per sample
+would rebuild the aerodynamic tables, ~4.7 ms against ~0.6 ms).
+``tests/test_dispersions.py`` checks that a sample equals a full model run with the same
+inputs, and that zero sigmas give the nominal flight exactly.
 
 A sample reaches orbit when its flight ends normally (kernel status 0) and every
 constraint of :data:`~slv_mdao.data.dispersions.ORBIT_CONSTRAINT_IDS` that the case
@@ -218,6 +219,21 @@ class FlightSampler:
         return flat
 
 
+def read_samples(path: str | Path) -> dict[str, np.ndarray]:
+    """The columns of a ``samples.csv`` (numbers as floats, ``error`` as strings)."""
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    head, body = rows[0], rows[1:]
+    cols: dict[str, np.ndarray] = {}
+    for j, name in enumerate(head):
+        vals = [r[j] for r in body]
+        if name == "error":
+            cols[name] = np.array(vals, dtype=object)
+        else:
+            cols[name] = np.array([float(v) if v != "" else np.nan for v in vals])
+    return cols
+
+
 def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion (95 % by default).
 
@@ -412,6 +428,10 @@ def _summary(
         "probability_of_orbit_95ci": [lo, hi],
         "orbit_constraints": list(sampler.targets),
         "probability_in_altitude_box": float(np.mean(box)),
+        # not short of orbit: a normal flight whose perigee is at least the box's floor
+        "probability_not_short": float(
+            np.mean((table["status"] == 0.0) & (table["perigee_altitude"] >= h - tol))
+        ),
         "altitude_box_m": [h - tol, h + tol],
         "failed_flights": failed,
         "probability_of_exceedance": exceed,

@@ -49,13 +49,22 @@ def test_every_free_input_has_a_range(paper_problem):
     from slv_mdao.case import load_case
     from slv_mdao.model.problem import build_problem
 
-    orbit = build_problem(load_case(PAPER_CASE.parent / "mission_50kg_800km.toml"))
-    for prob in (paper_problem, orbit):
+    # the orbit targets with the optional O3 (eccentricity) among them
+    orbit = build_problem(
+        load_case(PAPER_CASE.parent / "mission_50kg_800km.toml").with_overrides(
+            {"max_eccentricity": "0.01"}
+        )
+    )
+    # the 3-D flight with a target inclination: constraint I1 (and its margin input)
+    plane = build_problem(load_case(PAPER_CASE.parent / "sso_600km_midlatitude.toml"))
+    every: set[str] = set()
+    for prob in (paper_problem, orbit, plane):
         free = set(_free(prob))
+        every |= free
         missing = free - set(PARAMETER_RANGES) - set(SET_ELSEWHERE)
         assert not missing, f"free inputs without a range: {sorted(missing)}"
         assert not set(PARAMETER_RANGES) & set(SET_ELSEWHERE)
-    assert set(PARAMETER_RANGES) <= set(_free(paper_problem)), "a range for no input"
+    assert set(PARAMETER_RANGES) <= every, "a range for no input"
 
 
 def test_ranges_are_in_the_model_units_and_hold_the_defaults(paper_problem):
@@ -63,6 +72,9 @@ def test_ranges_are_in_the_model_units_and_hold_the_defaults(paper_problem):
 
     free = _free(paper_problem)
     for name, rng in PARAMETER_RANGES.items():
+        if name not in free:  # the margin of an orbit-mode or 3-D constraint (inputs there)
+            assert name.endswith("_margin") and rng.units is None, name
+            continue
         value, units, _ = free[name]
         assert rng.units == units, name
         for v in np.atleast_1d(value):
@@ -119,6 +131,8 @@ def test_model_is_finite_at_the_ends_of_each_range(paper_problem, name):
     outputs = ("gross_mass", "vehicle_length", "stage3_mass", "total_cost", "development_time")
     outputs += load_case(PAPER_CASE).constraint_names
     rng = PARAMETER_RANGES[name]
+    if name.endswith("_margin") and name not in _free(prob):
+        pytest.skip("the margin of a constraint the paper case does not apply")
     default = np.copy(prob.get_val(name))
     span = rng.hi - rng.lo
     try:

@@ -7,13 +7,13 @@
 * :func:`plot_perigee_apogee`: the samples in the perigee-apogee plane with the
   tolerance box of the target orbit, the samples that reach orbit in green.
 
-Each reads the columns of ``dispersions/samples.csv`` (:func:`read_samples`) and the
-summary ``dispersions.json``.
+Each reads the columns of ``dispersions/samples.csv``
+(:func:`~slv_mdao.optimization.dispersions.read_samples`) and the summary
+``dispersions.json``.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 from collections.abc import Mapping
 from pathlib import Path
@@ -23,6 +23,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from slv_mdao.names import DISPERSION_SAMPLES_FILE, DISPERSIONS_DIR, DISPERSIONS_FILE
+from slv_mdao.optimization.dispersions import read_samples
 
 #: Figure files written in the analysis folder, name -> what.
 FIGURES = {
@@ -42,21 +43,6 @@ _LOADS = {
         "max_normal_load_factor_limit",
     ),
 }
-
-
-def read_samples(path: str | Path) -> dict[str, np.ndarray]:
-    """The columns of a ``samples.csv`` (numbers as floats, ``error`` as strings)."""
-    with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
-    head, body = rows[0], rows[1:]
-    cols: dict[str, np.ndarray] = {}
-    for j, name in enumerate(head):
-        vals = [r[j] for r in body]
-        if name == "error":
-            cols[name] = np.array(vals, dtype=object)
-        else:
-            cols[name] = np.array([float(v) if v != "" else np.nan for v in vals])
-    return cols
 
 
 def _finite(v: np.ndarray) -> np.ndarray:
