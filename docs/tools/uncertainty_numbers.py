@@ -1,0 +1,166 @@
+"""Regenerate the numbers and figures of ``docs/uncertainty.md``.
+
+Every number comes from the commands themselves (``slv-mdao dispersions``, ``slv-mdao
+optimize --objectives``, ``slv-mdao optimize --set <constraint>_margin=...``) run on
+``cases/paper_100kg_600km.toml`` with its own settings (PairNichingGA, 100 x 200, seed 1):
+
+1. the dispersion analysis (2,000 samples, seed 1) of the certified optimum
+   (``tests/golden/certified_optimum.json``), from a run folder holding that design;
+2. the robust design: knock-downs ``m = k sigma(g)`` (``k = 1``) of the constraints C1,
+   C3 and C5, sized from step 1's samples; the optimization with them; the dispersion
+   analysis of its optimum (2,000 samples, seed 1);
+3. the mass-cost Pareto front (``--objectives gross_mass,cost``).
+
+The run folders go to ``--out`` (default ``runs/uncertainty``); the figures are copied to
+``docs/figures/uncertainty_*.png``; the numbers are printed as Markdown. About 10 minutes
+on 2 cores (steps 2 and 3 are three paper-size runs of about a minute each, and the
+front's GA).
+
+Usage: ``python docs/tools/uncertainty_numbers.py [--out DIR] [--skip-front]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+CASE = ROOT / "cases" / "paper_100kg_600km.toml"
+GOLDEN = ROOT / "tests" / "golden" / "certified_optimum.json"
+FIGURES = ROOT / "docs" / "figures"
+KNOCKED = ("C1", "C3", "C5")
+
+
+def _cli(*argv: str) -> None:
+    from slv_mdao.cli.main import main
+
+    rc = main([str(a) for a in argv])
+    if rc not in (0,):
+        raise SystemExit(f"slv-mdao {' '.join(map(str, argv))}: exit {rc}")
+
+
+def _certified_run(folder: Path) -> Path:
+    """A run folder holding the certified optimum as its best design."""
+    from slv_mdao.case import load_case
+
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "case.toml").write_text(load_case(CASE).to_toml())
+    design = json.loads(GOLDEN.read_text())["design"]
+    (folder / "result.json").write_text(json.dumps({"best": {"design": design}}))
+    return folder
+
+
+def _row(label: str, d: dict, mass: float) -> str:
+    ex = d["probability_of_exceedance"]
+    lo, hi = d["probability_of_orbit_95ci"]
+    return (
+        f"| {label} | {mass:,.1f} | {d['probability_of_orbit']:.3f} ({lo:.3f}-{hi:.3f}) | "
+        f"{d['probability_not_short']:.3f} | {ex['c01_final_velocity']:.3f} | "
+        f"{ex['c03_axial_load']:.3f} | {ex['c05_dynamic_pressure']:.3f} | "
+        f"{ex['c07_flight_path_angle']:.3f} |"
+    )
+
+
+def main() -> None:
+    """Run the analyses and print the numbers."""
+    from slv_mdao.optimization.robust import knockdowns_from_dispersions, margin_overrides
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="runs/uncertainty")
+    ap.add_argument("--skip-front", action="store_true")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    FIGURES.mkdir(exist_ok=True)
+
+    nominal = _certified_run(out / "certified")
+    _cli("dispersions", nominal, "--samples", "2000", "--seed", "1", "--overwrite", "--quiet")
+    d_nom = json.loads((nominal / "dispersions.json").read_text())
+    for name in ("perigee_apogee", "injection_histograms", "load_histograms"):
+        shutil.copy(nominal / "dispersions" / f"{name}.png", FIGURES / f"uncertainty_{name}.png")
+
+    margins = knockdowns_from_dispersions(nominal, KNOCKED, k=1.0)
+    sets = margin_overrides(margins)
+    robust = out / "robust"
+    argv = ["optimize", CASE, "--out", robust, "--overwrite", "--quiet", "--no-report"]
+    for k, v in sets.items():
+        argv += ["--set", f"{k}={v}"]
+    try:
+        _cli(*argv)
+    except SystemExit as exc:
+        print(f"robust optimization: {exc}")
+    _cli("dispersions", robust, "--samples", "2000", "--seed", "1", "--overwrite", "--quiet")
+    d_rob = json.loads((robust / "dispersions.json").read_text())
+    shutil.copy(
+        robust / "dispersions" / "perigee_apogee.png",
+        FIGURES / "uncertainty_robust_perigee_apogee.png",
+    )
+    r_rob = json.loads((robust / "result.json").read_text())
+    m_nom = json.loads(GOLDEN.read_text())["results"]["gross_mass_kg"]
+    m_rob = r_rob["best"]["gross_mass_kg"]
+
+    print("## Dispersions of the certified optimum and of the robust optimum\n")
+    print(f"knock-downs (k = 1): {json.dumps(margins)}")
+    print(
+        f"robust optimum: motors {r_rob['best']['design']['stage1_motor']} + "
+        f"{r_rob['best']['design']['stage2_motor']}, gross mass {m_rob:,.1f} kg "
+        f"({100 * (m_rob - m_nom) / m_nom:+.2f} % against {m_nom:,.1f} kg), "
+        f"{r_rob['evaluations']} evaluations"
+    )
+    print()
+    print(
+        "| design | gross mass (kg) | P(orbit) (95 %) | P(not short) | P(C1 exceeded) | "
+        "P(C3) | P(C5) | P(C7) |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print(_row("certified optimum (nominal)", d_nom, m_nom))
+    print(_row("robust optimum (C1, C3, C5 knocked down by 1 sigma)", d_rob, m_rob))
+    print()
+    for label, d in (("certified", d_nom), ("robust", d_rob)):
+        inj = d["injection"]
+        print(
+            f"{label}: perigee {inj['perigee_altitude_m']['mean'] / 1e3:.1f} km "
+            f"+- {inj['perigee_altitude_m']['three_sigma'] / 1e3:.1f} km (3 sigma), apogee "
+            f"{inj['apogee_altitude_m']['mean'] / 1e3:.1f} km "
+            f"+- {inj['apogee_altitude_m']['three_sigma'] / 1e3:.1f} km; "
+            f"{d['samples']} samples in {d['wall_time_s']:.2f} s; failed {d['failed_flights']}"
+        )
+
+    if args.skip_front:
+        return
+    front = out / "front"
+    _cli(
+        "optimize",
+        CASE,
+        "--objectives",
+        "gross_mass,cost",
+        "--out",
+        front,
+        "--overwrite",
+        "--quiet",
+    )
+    res = json.loads((front / "result.json").read_text())
+    shutil.copy(front / "pareto.png", FIGURES / "uncertainty_pareto.png")
+    print("\n## Mass-cost front\n")
+    print(
+        f"{res['front_size']} designs, {res['evaluations']} evaluations of the front's GA, "
+        f"{res['wall_time_s']:.0f} s in all"
+    )
+    print("| gross mass (kg) | total cost (MUSD) | motors |")
+    print("|---:|---:|---|")
+    for r in res["front"]:
+        print(
+            f"| {r['gross_mass']:,.1f} | {r['total_cost']:.2f} | "
+            f"{r['stage1_motor']} + {r['stage2_motor']} |"
+        )
+    for name, e in res["ends"].items():
+        print(
+            f"end {name}: front {e['front_end']:.6g}, single-objective run "
+            f"{e['single_objective']:.6g} ({100 * e['relative_difference']:+.4f} %)"
+        )
+
+
+if __name__ == "__main__":
+    main()
