@@ -6,9 +6,9 @@ optimize --objectives``, ``slv-mdao optimize --set <constraint>_margin=...``) ru
 
 1. the dispersion analysis (2,000 samples, seed 1) of the certified optimum
    (``tests/golden/certified_optimum.json``), from a run folder holding that design;
-2. the robust design: knock-downs ``m = k sigma(g)`` (``k = 1``) of the constraints C1,
-   C3 and C5, sized from step 1's samples; the optimization with them; the dispersion
-   analysis of its optimum (2,000 samples, seed 1);
+2. robust designs: knock-downs ``m = k sigma(g)`` of named constraints, sized from step
+   1's samples (default: C1, C3 and C5 with ``k = 0.5``; C3 and C5 with ``k = 1``); the
+   optimization with them; the dispersion analysis of each optimum (2,000 samples, seed 1);
 3. the mass-cost Pareto front (``--objectives gross_mass,cost``).
 
 The run folders go to ``--out`` (default ``runs/uncertainty``); the figures are copied to
@@ -16,7 +16,8 @@ The run folders go to ``--out`` (default ``runs/uncertainty``); the figures are 
 on 2 cores (steps 2 and 3 are three paper-size runs of about a minute each, and the
 front's GA).
 
-Usage: ``python docs/tools/uncertainty_numbers.py [--out DIR] [--skip-front]``.
+Usage: ``python docs/tools/uncertainty_numbers.py [--out DIR] [--robust IDS:K ...]
+[--skip-front]``.
 """
 
 from __future__ import annotations
@@ -30,7 +31,33 @@ ROOT = Path(__file__).resolve().parents[2]
 CASE = ROOT / "cases" / "paper_100kg_600km.toml"
 GOLDEN = ROOT / "tests" / "golden" / "certified_optimum.json"
 FIGURES = ROOT / "docs" / "figures"
-KNOCKED = ("C1", "C3", "C5")
+
+
+def sensitivities(case, design) -> list[tuple[str, float, float, float, float]]:
+    """One-at-a-time +1 sigma of each dispersion: change of V_f, gamma_f, perigee, q_max."""
+    import numpy as np
+
+    from slv_mdao.data.dispersions import DISPERSIONS
+    from slv_mdao.optimization.dispersions import FlightSampler, problem_at
+
+    sampler = FlightSampler(problem_at(case, design), case)
+    nominal = np.array([d.nominal for d in DISPERSIONS])
+    base = sampler.fly(nominal)
+    rows = []
+    for j, d in enumerate(DISPERSIONS):
+        row = nominal.copy()
+        row[j] += d.default_sigma
+        o = sampler.fly(row)
+        rows.append(
+            (
+                d.key,
+                o["final_velocity"] - base["final_velocity"],
+                o["final_flight_path_angle"] - base["final_flight_path_angle"],
+                (o["perigee_altitude"] - base["perigee_altitude"]) / 1e3,
+                (o["max_dynamic_pressure"] - base["max_dynamic_pressure"]) / 1e3,
+            )
+        )
+    return sorted(rows, key=lambda r: -abs(r[3]))
 
 
 def _cli(*argv: str) -> None:
@@ -63,14 +90,47 @@ def _row(label: str, d: dict, mass: float) -> str:
     )
 
 
+def _robust(out: Path, nominal: Path, knock: tuple[str, ...], k: float, tag: str) -> dict:
+    """One robust variant: knock-downs sized from ``nominal``, optimized, dispersed."""
+    from slv_mdao.optimization.robust import knockdowns_from_dispersions, margin_overrides
+
+    margins = knockdowns_from_dispersions(nominal, knock, k=k)
+    robust = out / f"robust-{tag}"
+    argv = ["optimize", CASE, "--out", robust, "--overwrite", "--quiet", "--no-report"]
+    for name, v in margin_overrides(margins).items():
+        argv += ["--set", f"{name}={v}"]
+    try:
+        _cli(*argv)
+    except SystemExit as exc:
+        print(f"robust optimization: {exc}")
+    result = json.loads((robust / "result.json").read_text())
+    disp = None
+    if result["best"] is not None:
+        _cli("dispersions", robust, "--samples", "2000", "--seed", "1", "--overwrite", "--quiet")
+        disp = json.loads((robust / "dispersions.json").read_text())
+        shutil.copy(
+            robust / "dispersions" / "perigee_apogee.png",
+            FIGURES / f"uncertainty_robust_{tag}_perigee_apogee.png",
+        )
+    return {"margins": margins, "result": result, "dispersions": disp, "knock": knock, "k": k}
+
+
 def main() -> None:
     """Run the analyses and print the numbers."""
-    from slv_mdao.optimization.robust import knockdowns_from_dispersions, margin_overrides
+    from slv_mdao.case import load_case
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="runs/uncertainty")
     ap.add_argument("--skip-front", action="store_true")
+    ap.add_argument(
+        "--robust",
+        action="append",
+        metavar="IDS:K",
+        help="a robust variant: the constraints knocked down and k (default C1,C3,C5:0.5 "
+        "and C3,C5:1)",
+    )
     args = ap.parse_args()
+    variants = args.robust or ["C1,C3,C5:0.5", "C3,C5:1"]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     FIGURES.mkdir(exist_ok=True)
@@ -80,45 +140,48 @@ def main() -> None:
     d_nom = json.loads((nominal / "dispersions.json").read_text())
     for name in ("perigee_apogee", "injection_histograms", "load_histograms"):
         shutil.copy(nominal / "dispersions" / f"{name}.png", FIGURES / f"uncertainty_{name}.png")
-
-    margins = knockdowns_from_dispersions(nominal, KNOCKED, k=1.0)
-    sets = margin_overrides(margins)
-    robust = out / "robust"
-    argv = ["optimize", CASE, "--out", robust, "--overwrite", "--quiet", "--no-report"]
-    for k, v in sets.items():
-        argv += ["--set", f"{k}={v}"]
-    try:
-        _cli(*argv)
-    except SystemExit as exc:
-        print(f"robust optimization: {exc}")
-    _cli("dispersions", robust, "--samples", "2000", "--seed", "1", "--overwrite", "--quiet")
-    d_rob = json.loads((robust / "dispersions.json").read_text())
-    shutil.copy(
-        robust / "dispersions" / "perigee_apogee.png",
-        FIGURES / "uncertainty_robust_perigee_apogee.png",
-    )
-    r_rob = json.loads((robust / "result.json").read_text())
-    m_nom = json.loads(GOLDEN.read_text())["results"]["gross_mass_kg"]
-    m_rob = r_rob["best"]["gross_mass_kg"]
-
-    print("## Dispersions of the certified optimum and of the robust optimum\n")
-    print(f"knock-downs (k = 1): {json.dumps(margins)}")
-    print(
-        f"robust optimum: motors {r_rob['best']['design']['stage1_motor']} + "
-        f"{r_rob['best']['design']['stage2_motor']}, gross mass {m_rob:,.1f} kg "
-        f"({100 * (m_rob - m_nom) / m_nom:+.2f} % against {m_nom:,.1f} kg), "
-        f"{r_rob['evaluations']} evaluations"
-    )
+    design = json.loads(GOLDEN.read_text())["design"]
+    print("## One-at-a-time sensitivities (+1 sigma) of the certified optimum\n")
+    print("| dispersion | dV_f (m/s) | dgamma_f (deg) | dperigee (km) | dq_max (kPa) |")
+    print("|---|---:|---:|---:|---:|")
+    for key, dv, dg, dp, dq in sensitivities(load_case(CASE), design):
+        print(f"| `{key}` | {dv:+.1f} | {dg:+.3f} | {dp:+.1f} | {dq:+.2f} |")
     print()
+
+    m_nom = json.loads(GOLDEN.read_text())["results"]["gross_mass_kg"]
+    runs = []
+    for i, v in enumerate(variants):
+        ids, _, k = v.partition(":")
+        knock = tuple(x.strip() for x in ids.split(",") if x.strip())
+        runs.append(_robust(out, nominal, knock, float(k or 1.0), str(i + 1)))
+    print("## Dispersions of the certified optimum and of the robust optima\n")
     print(
         "| design | gross mass (kg) | P(orbit) (95 %) | P(not short) | P(C1 exceeded) | "
         "P(C3) | P(C5) | P(C7) |"
     )
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
     print(_row("certified optimum (nominal)", d_nom, m_nom))
-    print(_row("robust optimum (C1, C3, C5 knocked down by 1 sigma)", d_rob, m_rob))
+    for r in runs:
+        label = f"robust: {', '.join(r['knock'])} knocked down by {r['k']:g} sigma"
+        if r["dispersions"] is None:
+            print(f"| {label}: no feasible design | | | | | | | |")
+        else:
+            print(_row(label, r["dispersions"], r["result"]["best"]["gross_mass_kg"]))
     print()
-    for label, d in (("certified", d_nom), ("robust", d_rob)):
+    for r in runs:
+        res = r["result"]
+        print(f"knock-downs {json.dumps(r['margins'])}: {res['evaluations']} evaluations")
+        if res["best"] is not None:
+            best = res["best"]
+            m = best["gross_mass_kg"]
+            print(
+                f"  optimum: motors {best['design']['stage1_motor']} + "
+                f"{best['design']['stage2_motor']}, {m:,.1f} kg "
+                f"({100 * (m - m_nom) / m_nom:+.2f} % against {m_nom:,.1f} kg)"
+            )
+    for label, d in [("certified", d_nom)] + [
+        (f"robust {i + 1}", r["dispersions"]) for i, r in enumerate(runs) if r["dispersions"]
+    ]:
         inj = d["injection"]
         print(
             f"{label}: perigee {inj['perigee_altitude_m']['mean'] / 1e3:.1f} km "
