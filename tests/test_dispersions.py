@@ -270,3 +270,28 @@ def load_case_from_text(text: str, folder: Path):
     path = folder / "again.toml"
     path.write_text(text)
     return load_case(path)
+
+
+def test_a_3d_flight_reports_the_inclination(tmp_path):
+    """Over the rotating Earth the orbit plane is dispersed too; zero sigmas: the nominal."""
+    from slv_mdao.case import load_case
+    from slv_mdao.testing import PAPER_CASE
+
+    case = load_case(PAPER_CASE.parent / "sso_600km_midlatitude.toml")
+    design = {slot: case.initial_motors[slot] for slot in ("stage1_motor", "stage2_motor")}
+    design.update({name: var.initial for name, var in case.variables.items()})
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / "case.toml").write_text(case.to_toml())
+    (folder / "result.json").write_text(json.dumps({"best": {"design": design}}))
+    zero = run_dispersions(folder, samples=3, seed=1, sigmas=ZERO)
+    prob = problem_at(case, design)
+    for name in ("inclination", "raan", "final_latitude", "i1_inclination"):
+        assert zero["nominal"][name] == float(np.ravel(prob.get_val(name))[0]), name
+    assert zero["injection"]["inclination_deg"]["std"] == 0.0
+    summary = run_dispersions(folder, samples=30, seed=1, overwrite=True)
+    inc = summary["injection"]["inclination_deg"]
+    assert inc["n"] == 30 and inc["std"] > 0.0
+    assert inc["three_sigma"] == pytest.approx(3 * inc["std"])
+    assert "i1_inclination" in summary["probability_of_exceedance"]
+    assert "i1_inclination" in summary["orbit_constraints"]
