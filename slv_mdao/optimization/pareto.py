@@ -249,27 +249,10 @@ def non_dominated(points: np.ndarray) -> np.ndarray:
     return keep
 
 
-def front_of_cases(
+def feasible_rows(
     case: Case, cases: list[dict[str, Any]], objectives: Sequence[str]
 ) -> list[dict[str, Any]]:
-    """The feasible non-dominated designs of recorded cases, sorted by the first objective.
-
-    Parameters
-    ----------
-    case : Case
-        The run's case (candidates, variables, active constraints).
-    cases : list of dict
-        :func:`~slv_mdao.adapter.read_driver_cases` of the run's recorder.
-    objectives : sequence of str
-        The built-in objective names.
-
-    Returns
-    -------
-    list of dict
-        One row per front design: ``iteration`` (recorded case number), each objective's
-        output, ``stage1_motor``, ``stage2_motor`` (catalog ids), the continuous variables,
-        ``feasible`` and ``max_violation``.
-    """
+    """The feasible recorded cases as rows (see :func:`front_of_cases`), in recording order."""
     outs = [BUILTIN_OBJECTIVE_OUTPUTS[o] for o in objectives]
     rows = []
     for it, rec in enumerate(cases):
@@ -293,6 +276,32 @@ def front_of_cases(
         row["feasible"] = True
         row["max_violation"] = max_violation(g)
         rows.append(row)
+    return rows
+
+
+def front_of_cases(
+    case: Case, cases: list[dict[str, Any]], objectives: Sequence[str]
+) -> list[dict[str, Any]]:
+    """The feasible non-dominated designs of recorded cases, sorted by the first objective.
+
+    Parameters
+    ----------
+    case : Case
+        The run's case (candidates, variables, active constraints).
+    cases : list of dict
+        :func:`~slv_mdao.adapter.read_driver_cases` of the run's recorder.
+    objectives : sequence of str
+        The built-in objective names.
+
+    Returns
+    -------
+    list of dict
+        One row per front design: ``iteration`` (recorded case number), each objective's
+        output, ``stage1_motor``, ``stage2_motor`` (catalog ids), the continuous variables,
+        ``feasible`` and ``max_violation``.
+    """
+    outs = [BUILTIN_OBJECTIVE_OUTPUTS[o] for o in objectives]
+    rows = feasible_rows(case, cases, objectives)
     if not rows:
         return []
     keep = non_dominated(np.array([[r[k] for k in outs] for r in rows]))

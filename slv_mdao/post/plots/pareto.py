@@ -26,7 +26,9 @@ LABELS = {
 }
 
 
-def plot_front(result: Mapping[str, Any], run_dir: str | Path) -> Figure:
+def plot_front(
+    result: Mapping[str, Any], run_dir: str | Path, feasible: list[dict] | None = None
+) -> Figure:
     """Figure of the front of a multi-objective ``result.json``.
 
     Parameters
@@ -36,6 +38,9 @@ def plot_front(result: Mapping[str, Any], run_dir: str | Path) -> Figure:
         ``objective_outputs``, ``ends``).
     run_dir : str or Path
         Its run folder (the single-objective runs are in its ``ends/``).
+    feasible : list of dict or None
+        Every feasible recorded design (:func:`~slv_mdao.optimization.pareto.feasible_rows`),
+        drawn in grey behind the front.
 
     Returns
     -------
@@ -50,6 +55,16 @@ def plot_front(result: Mapping[str, Any], run_dir: str | Path) -> Figure:
     colors = {p: f"C{i % 10}" for i, p in enumerate(motor_pairs)}
     for k, (a, b) in enumerate(pairs):
         ax = fig.add_subplot(1, len(pairs), k + 1)
+        if feasible:
+            ax.plot(
+                [r[a] for r in feasible],
+                [r[b] for r in feasible],
+                ".",
+                color="0.75",
+                ms=2,
+                zorder=0,
+                label=f"feasible designs evaluated ({len(feasible)})",
+            )
         for p in motor_pairs:
             rows = sorted(
                 (r for r in front if (r["stage1_motor"], r["stage2_motor"]) == p),
@@ -112,5 +127,12 @@ def write_front_figure(run_dir: str | Path, dpi: int = 110) -> Path:
     run_dir = Path(run_dir)
     result = json.loads((run_dir / RESULT_FILE).read_text())
     path = run_dir / PARETO_FIGURE
-    plot_front(result, run_dir).savefig(path, dpi=dpi)
+    from slv_mdao.adapter import read_driver_cases
+    from slv_mdao.case import load_case
+    from slv_mdao.names import CASE_FILE, RECORDER_FILE
+    from slv_mdao.optimization.pareto import feasible_rows
+
+    case = load_case(run_dir / CASE_FILE)
+    feasible = feasible_rows(case, read_driver_cases(run_dir / RECORDER_FILE), result["objectives"])
+    plot_front(result, run_dir, feasible).savefig(path, dpi=dpi)
     return path
