@@ -171,3 +171,25 @@ def test_objectives_not_with_objective_or_resume(paper_case_path, tmp_path, refu
         "objectives",
         "not with --resume",
     )
+
+
+def test_three_objectives_run_through_the_same_driver(paper_case, tmp_path):
+    """The mechanics of a three-objective run (a budget too small for a feasible design)."""
+    from slv_mdao.optimization.pareto import optimize_front
+    from slv_mdao.post.plots.pareto import plot_front
+
+    case = _two_pair_case(paper_case, algorithm="MixedVariableGA", pop_size=6, generations=2)
+    objectives = ("gross_mass", "cost", "development_time")
+    res = optimize_front(case, objectives, tmp_path / "r", progress=False, handle_signals=False)
+    assert res["objective_outputs"] == ["gross_mass", "total_cost", "development_time"]
+    cr = om.CaseReader(str(tmp_path / "r" / "cases.sqlite"))
+    ids = cr.list_cases("driver", out_stream=None)
+    assert len(ids) == res["evaluations"] == res["recorded_cases"] >= 6
+    objs = cr.get_case(ids[-1]).get_objectives()
+    assert {"gross_mass", "total_cost", "development_time"} <= set(objs)
+    with open(tmp_path / "r" / "pareto.csv", newline="") as fh:
+        head = next(csv.reader(fh))
+    assert head[1:4] == ["gross_mass_kg", "total_cost_MUSD", "development_time_month"]
+    assert set(res["ends"]) == set(objectives)
+    assert all((tmp_path / "r" / "ends" / o / "result.json").is_file() for o in objectives)
+    assert len(plot_front(res, tmp_path / "r").axes) == 3

@@ -82,10 +82,9 @@ def plot_front(
                 color=colors[p],
             )
         for name, e in result.get("ends", {}).items():
-            out = dict(zip(result["objectives"], outs, strict=True))[name]
             run = Path(run_dir) / e["run_dir"]
             best = _best_of(run)
-            if best is None or out not in (a, b):
+            if best is None:
                 continue
             ax.plot(
                 best[a],
