@@ -128,7 +128,8 @@ class FunctionComp(CheckedComponent):
         (float, or complex under complex step).
         """
         views = variable_views(self, inputs)
-        return [v[0] if v.shape == (1,) else v for v in map(views.__getitem__, self.INPUTS)]
+        args = map(views.__getitem__, self.INPUTS)
+        return [v[0] if getattr(v, "shape", None) == (1,) else v for v in args]
 
     def compute(self, inputs, outputs):
         """Compute the outputs from the inputs."""

@@ -55,6 +55,18 @@ CAPABILITY_JSON = "capability.json"
 CAPABILITY_FIGURE = "capability.png"
 CAPABILITY_DIR = "capability"
 
+#: ``slv-mdao dispersions RUN_DIR``: the summary (JSON) in the run folder, and the folder
+#: of its samples (every sample's inputs and outputs, CSV) and figures.
+DISPERSIONS_FILE = "dispersions.json"
+DISPERSIONS_DIR = "dispersions"
+DISPERSION_SAMPLES_FILE = "samples.csv"
+#: The non-dominated designs of a multi-objective run (CSV) and its front figure.
+PARETO_FILE = "pareto.csv"
+PARETO_FIGURE = "pareto.png"
+#: The single-objective runs of a multi-objective run (``ends/<objective>/``), whose best
+#: designs seed its first population.
+PARETO_ENDS_DIR = "ends"
+
 #: Built-in objectives: name -> promoted output of the model it minimizes.
 BUILTIN_OBJECTIVE_OUTPUTS: dict[str, str] = {
     "gross_mass": "gross_mass",

@@ -1,7 +1,7 @@
 """Command-line interface: ``slv-mdao`` and its subcommands.
 
-``evaluate``, ``optimize``, ``enumerate``, ``study``, ``capability``, ``aero``, ``n2``,
-``report``.
+``evaluate``, ``optimize``, ``enumerate``, ``study``, ``capability``, ``dispersions``,
+``aero``, ``n2``, ``report``.
 
 Bad input (a malformed case file, an unknown motor id, reversed bounds, a non-finite value,
 a flag out of range, an output path that cannot be written, a run folder that is not one)
@@ -215,7 +215,17 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
         given = [
             f
-            for f in ("case", "set", "pop", "gen", "seed", "out", "algorithm", "objective")
+            for f in (
+                "case",
+                "set",
+                "pop",
+                "gen",
+                "seed",
+                "out",
+                "algorithm",
+                "objective",
+                "objectives",
+            )
             if getattr(args, f) not in (None, [])
         ]
         if given or args.overwrite:
@@ -239,6 +249,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             raise InputError("command line", "case", None, "a case file or --resume RUN_DIR")
         if args.out is not None:
             check_output_folder(args.out, "--out")
+        if args.objectives is not None:
+            return _optimize_front(args)
         case = _load(args)
         result = optimize(
             case,
@@ -253,6 +265,37 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             write_report(Path(result["out_dir"]), allow_import=args.allow_import)
         print(format_summary(result, case))
     return 0 if result.get("best") is not None else 1
+
+
+def _optimize_front(args: argparse.Namespace) -> int:
+    """``optimize --objectives A,B[,C]``: the Pareto front, ``pareto.csv`` and its figure."""
+    from slv_mdao.optimization.pareto import (
+        default_front_dir,
+        format_front,
+        optimize_front,
+        parse_objectives,
+    )
+    from slv_mdao.post.plots.pareto import write_front_figure
+
+    objectives = parse_objectives(args.objectives)
+    if args.objective is not None:
+        raise InputError(
+            "command line", "--objective", args.objective, "not with --objectives (give one)"
+        )
+    case = _load(args).with_settings(seed=args.seed)
+    out = Path(args.out) if args.out is not None else default_front_dir(case, objectives)
+    result = optimize_front(
+        case,
+        objectives,
+        out,
+        progress=not args.quiet,
+        command=_command_line(args),
+        overwrite=args.overwrite,
+    )
+    if not args.no_report:
+        write_front_figure(out)
+    print(format_front(result))
+    return 0 if result["front"] else 1
 
 
 def cmd_enumerate(args: argparse.Namespace) -> int:
@@ -459,6 +502,31 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_dispersions(args: argparse.Namespace) -> int:
+    """``dispersions``: Monte Carlo flights of a run's best design, summary and figures."""
+    from slv_mdao.optimization.dispersions import check_samples, run_dispersions
+    from slv_mdao.post.plots.dispersions import write_dispersion_figures
+
+    folder = check_input_folder(args.run_dir, "run_dir")
+    check_samples(args.samples)
+    summary = run_dispersions(
+        folder,
+        samples=args.samples,
+        seed=args.seed,
+        overwrite=args.overwrite,
+        progress=not args.quiet,
+    )
+    write_dispersion_figures(folder)
+    lo, hi = summary["probability_of_orbit_95ci"]
+    worst = max(summary["probability_of_exceedance"].items(), key=lambda kv: kv[1])
+    print(
+        f"{summary['samples']} samples (seed {summary['seed']}) in {summary['wall_time_s']:.1f} s: "
+        f"P(orbit) = {summary['probability_of_orbit']:.4f} (95 %: {lo:.4f}-{hi:.4f}); "
+        f"most exceeded {worst[0]} ({worst[1]:.3f}); wrote {folder / 'dispersions.json'}"
+    )
+    return 0
+
+
 class _OneLineParser(argparse.ArgumentParser):
     """An ``ArgumentParser`` whose errors are one line on stderr and exit code 2.
 
@@ -531,6 +599,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     op.add_argument("--algorithm", help="MixedVariableGA or PairNichingGA (default: case)")
     op.add_argument("--objective", help="objective name overriding the case's")
+    op.add_argument(
+        "--objectives",
+        metavar="A,B[,C]",
+        help="two or three of gross_mass, cost, development_time: the Pareto front "
+        "(pareto.csv and its figure; docs/uncertainty.md)",
+    )
     op.add_argument("--quiet", action="store_true", help="no progress display")
     op.add_argument("--no-report", action="store_true", help="do not write the report")
     op.set_defaults(func=cmd_optimize)
@@ -576,6 +650,20 @@ def build_parser() -> argparse.ArgumentParser:
     en.add_argument("--budget", type=int, default=None, help=argparse.SUPPRESS)
     en.add_argument("--quiet", action="store_true", help="no progress display")
     en.set_defaults(func=cmd_enumerate)
+
+    di = sub.add_parser(
+        "dispersions", help="Monte Carlo dispersion analysis of a run folder's best design"
+    )
+    di.add_argument("run_dir", help="run folder written by optimize")
+    di.add_argument(
+        "--samples", type=int, default=2000, help="number of dispersed flights (default 2000)"
+    )
+    di.add_argument("--seed", type=int, default=1, help="random seed of the samples")
+    di.add_argument(
+        "--overwrite", action="store_true", help="replace the folder's earlier analysis"
+    )
+    di.add_argument("--quiet", action="store_true", help="no progress display")
+    di.set_defaults(func=cmd_dispersions)
 
     ae = case_cmd("aero", "print (and plot) the aerodynamic tables of the case's vehicle")
     ae.add_argument(

@@ -68,6 +68,7 @@ def build_problem(
     fixed_motors: bool = False,
     constraint_upper: float = FEASIBILITY_TOL,
     maximize: tuple[str, float, float] | None = None,
+    extra_objectives: tuple[str, ...] = (),
     **problem_kwargs: Any,
 ) -> om.Problem:
     """A set-up ``om.Problem`` of the case, with the initial design and parameters set.
@@ -99,6 +100,9 @@ def build_problem(
         A parameter of the model (a free input, e.g. ``payload_mass``) that becomes a
         design variable within ``[lower, upper]`` and the objective, maximized, instead of
         the case's objective (``slv-mdao capability``: the payload of a fixed vehicle).
+    extra_objectives : tuple of str
+        Built-in objectives minimized beside ``objective`` (a multi-objective run,
+        :mod:`slv_mdao.optimization.pareto`), each scaled like it.
 
     Raises
     ------
@@ -130,6 +134,9 @@ def build_problem(
     if maximize is None:
         out = objective_output(case, objective)
         prob.model.add_objective(out, ref=OBJECTIVE_REF.get(out, 1.0))
+        for extra in extra_objectives:
+            other = BUILTIN_OBJECTIVE_OUTPUTS[extra]
+            prob.model.add_objective(other, ref=OBJECTIVE_REF.get(other, 1.0))
     else:  # scaled to [0, 1]; a negative reference makes the minimizer maximize it
         name, lo, hi = maximize
         prob.model.add_design_var(name, lower=lo, upper=hi, ref0=0.0, ref=hi)
