@@ -219,6 +219,12 @@ def test_bad_input_is_refused(paper_case, tmp_path, refused):
         absent=[folder / "dispersions.json"],
     )
     refused(["dispersions", str(folder), "--samples", "x"], "--samples", "'x'")
+    refused(
+        ["dispersions", str(folder), "--seed", "-1"],
+        "--seed",
+        "-1",
+        absent=[folder / "dispersions.json", folder / "dispersions"],
+    )
     (folder / "result.json").write_text(json.dumps({"best": None}))
     refused(
         ["dispersions", str(folder)], "best", "no feasible design", absent=[folder / "dispersions"]

@@ -379,11 +379,12 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_dispersions(args: argparse.Namespace) -> int:
     """``dispersions``: Monte Carlo flights of a run's best design, summary and figures."""
-    from slv_mdao.optimization.dispersions import check_samples, run_dispersions
+    from slv_mdao.optimization.dispersions import check_samples, check_seed, run_dispersions
     from slv_mdao.post.plots.dispersions import write_dispersion_figures
 
     folder = check_input_folder(args.run_dir, "run_dir")
     check_samples(args.samples)
+    check_seed(args.seed)
     summary = run_dispersions(
         folder,
         samples=args.samples,

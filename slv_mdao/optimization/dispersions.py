@@ -273,6 +273,13 @@ def check_samples(n: int, flag: str = "--samples") -> int:
     return n
 
 
+def check_seed(seed: int, flag: str = "--seed") -> int:
+    """``seed`` as a seed of numpy's ``default_rng``: an integer >= 0 (else an ``InputError``)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError("command line", flag, seed, "must be an integer >= 0")
+    return seed
+
+
 def read_best_design(run_dir: Path) -> tuple[Case, dict[str, Any]]:
     """The run folder's own case and the best design of its ``result.json``.
 
@@ -337,6 +344,7 @@ def run_dispersions(
     """
     run_dir = Path(run_dir)
     check_samples(samples)
+    check_seed(seed)
     case, design = read_best_design(run_dir)
     summary_path = run_dir / DISPERSIONS_FILE
     out_dir = run_dir / DISPERSIONS_DIR
