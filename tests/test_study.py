@@ -272,3 +272,52 @@ def test_a_killed_study_resumes_point_by_point(tmp_path):
     )
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "--vary" in r.stderr
+
+
+def test_a_missed_optimum_is_flagged_in_the_report():
+    from slv_mdao.post.study_report import monotonicity_breaks, study_markdown
+
+    def row(i, m, h, mass):
+        ok = mass is not None
+        return {
+            "index": i,
+            "payload_mass": m,
+            "orbit_altitude": h,
+            "feasible": ok,
+            "gross_mass_kg": mass,
+            "stage1_motor": 12 if ok else None,
+            "stage2_motor": 22 if ok else None,
+            "pairs": {"12-22": mass},
+            "tightest": {},
+            "evaluations": 1,
+            "reason": "" if ok else "no feasible design found by the search",
+        }
+
+    study = {
+        "axes": [
+            {"name": "payload_mass", "values": [50.0, 100.0], "spec": "payload_mass=50,100"},
+            {"name": "orbit_altitude", "values": [4e5, 6e5], "spec": "orbit_altitude=4e5,6e5"},
+        ],
+        "rows": [
+            row(0, 50.0, 4e5, 23000.0),
+            row(1, 50.0, 6e5, 22000.0),  # lighter at a higher orbit: point 0 missed it
+            row(2, 100.0, 4e5, None),  # infeasible, with a feasible harder neighbour
+            row(3, 100.0, 6e5, 23100.0),
+        ],
+    }
+    breaks = [(a["index"], b["index"]) for a, b in monotonicity_breaks(study)]
+    assert sorted(breaks) == [(0, 1), (2, 3)]
+    study.update(
+        case="c.toml",
+        objective="gross_mass",
+        algorithm="PairNichingGA",
+        pop_size=2,
+        generations=1,
+        seed=1,
+        points=4,
+        points_done=4,
+        evaluations=4,
+        wall_time_s=1.0,
+    )
+    text = "\n".join(study_markdown(study, {}))
+    assert "missed a lighter design" in text and "#0 (50 kg, 400 km)" in text

@@ -101,6 +101,41 @@ def pair_ranges(study: dict[str, Any]) -> dict[str, dict[tuple[float, ...], floa
     return out
 
 
+#: A gross mass that falls by more than this from a point to a harder neighbour (a larger
+#: value of one axis, the others equal) is a missed optimum, not physics (docs/studies.md).
+MONOTONE_TOL_KG = 1.0
+#: The axes along which the optimum gross mass cannot fall (a heavier payload, a higher
+#: orbit): a vehicle for the harder mission also flies the easier one.
+MONOTONE_AXES = ("payload_mass", "orbit_altitude")
+
+
+def monotonicity_breaks(study: dict[str, Any]) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """Pairs of neighbouring points ``(easier, harder)`` where the gross mass falls.
+
+    Along :data:`MONOTONE_AXES`, the harder point's best design is lighter than the easier
+    one's by more than :data:`MONOTONE_TOL_KG`, or the easier point is infeasible while
+    the harder one is not: the easier point's search missed a lighter design (its
+    ``--certify`` or a larger budget finds it).
+    """
+    names = [a["name"] for a in study["axes"]]
+    cells = {tuple(r[n] for n in names): r for r in study["rows"]}
+    out = []
+    for k, n in enumerate(names):
+        if n not in MONOTONE_AXES:
+            continue
+        vals = sorted(study["axes"][k]["values"])
+        for key, r in cells.items():
+            i = vals.index(key[k])
+            if i + 1 >= len(vals):
+                continue
+            nxt = cells.get(key[:k] + (vals[i + 1],) + key[k + 1 :])
+            if nxt is None or not nxt["feasible"]:
+                continue
+            if not r["feasible"] or nxt["gross_mass_kg"] < r["gross_mass_kg"] - MONOTONE_TOL_KG:
+                out.append((r, nxt))
+    return out
+
+
 def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
     """The lines of ``study.md``."""
     names = [a["name"] for a in study["axes"]]
@@ -159,6 +194,34 @@ def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
             f"| {r['evaluations']:,} |"
         )
     lines += ["", f"Every row, with its run folder: `{STUDY_CSV}`.", ""]
+    breaks = monotonicity_breaks(study)
+    if breaks:
+        lines += [
+            "## Points whose search missed a lighter design",
+            "",
+            "The optimum gross mass cannot fall from a point to a neighbour of larger payload "
+            "or higher orbit (a vehicle for the harder mission flies the easier one); where "
+            "it does, the easier point's search missed a lighter design. Rerun those points "
+            "with `--certify` or a larger budget.",
+            "",
+            "| point | its best | harder neighbour | neighbour's best |",
+            "|---|---|---|---|",
+        ]
+        for r, nxt in breaks:
+
+            def desc(row: dict[str, Any]) -> str:
+                return (
+                    f"#{row['index']} ("
+                    + ", ".join(f"{_v(n, row[n])} {label(n)[1]}" for n in names)
+                    + ")"
+                )
+
+            mine = f"{pair_of(r)} {r['gross_mass_kg']:,.1f} kg" if r["feasible"] else "infeasible"
+            lines.append(
+                f"| {desc(r)} | {mine} | {desc(nxt)} | {pair_of(nxt)} "
+                f"{nxt['gross_mass_kg']:,.1f} kg |"
+            )
+        lines.append("")
     edges = pair_ranges(study)
     if edges:
         first = names[0]
