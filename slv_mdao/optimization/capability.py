@@ -15,13 +15,16 @@ continuous variables of a smooth model (the trajectory integrates a fixed number
 per phase), the kind SLSQP solves to a tight tolerance in a few dozen iterations
 (central finite-difference totals, as the certificate), where a GA would need thousands
 of evaluations per orbit and would still leave the payload a few tenths of a percent
-short. It starts from the run's own ascent and payload; a start that stops short is
+short. SLSQP is local, so the orbits are reached by continuation: from the run's own
+orbit outwards (one chain down, one up, per inclination) in altitude steps of at most
+:data:`CHAIN_STEP_M`, each step started from the previous step's ascent and payload
+(:func:`payload_chain`). Each step starts from there; a start that stops short is
 resumed once from its end, as in the certificate; the start itself counts (at the run's
 own orbit it is the run's feasible design, so the chart never falls below the run there
 when SLSQP stalls on the flight-path-angle constraint). An orbit the vehicle cannot
 reach with any payload SLSQP finds is a row with ``feasible = false``.
 
-The orbits are independent: they run over a local process pool or the MPI ranks
+The chains are independent: they run over a local process pool or the MPI ranks
 (:func:`slv_mdao.optimization.parallel.map_items`). The output folder (default
 ``RUN_DIR/capability``) holds ``capability.csv``, ``capability.json`` and the figure.
 """
@@ -123,18 +126,80 @@ def max_payload(
         try:
             row.update(_max_payload(case, upper, maxiter))
         except Exception as exc:  # noqa: BLE001 - an orbit that fails is a row, never fatal
-            row.update(
-                payload_mass_kg=None,
-                feasible=False,
-                reason=f"{type(exc).__name__}: {exc}",
-                evaluations=0,
-                tightest={},
-            )
+            row.update(_failed_orbit(f"{type(exc).__name__}: {exc}"))
         row["wall_time_s"] = time.perf_counter() - t0
         return row
 
 
-def _max_payload(case: Case, upper: float, maxiter: int) -> dict[str, Any]:
+#: Largest altitude step between two solutions of a chain: SLSQP follows the optimum from
+#: the run's own orbit outwards in steps of at most this, each from the previous one's
+#: ascent and payload. A jump of 100 km from the run's ascent lands far from any feasible
+#: ascent (the coast no longer ends at the apogee: |gamma| of tens of degrees) where the
+#: line search fails; 25 km stays within its reach.
+CHAIN_STEP_M = 25.0e3
+
+
+def payload_chain(
+    case: Case,
+    items: list[tuple[int, dict[str, float]]],
+    own_altitude: float,
+    upper: float,
+    maxiter: int,
+) -> list[dict[str, Any]]:
+    """The largest payload at each orbit of ``items``, ordered away from the run's orbit.
+
+    Each orbit is reached from the previous one (the first from the run's own orbit) in
+    altitude steps of at most :data:`CHAIN_STEP_M`, each a :func:`max_payload` warm-started
+    from the last feasible solution. Never raises an ``Exception``.
+    """
+    with parallel.one_blas_thread():
+        rows = []
+        warm: dict[str, Any] | None = None
+        h_prev = own_altitude
+        for index, point in items:
+            t0 = time.perf_counter()
+            h = point["orbit_altitude"]
+            others = {k: repr(v) for k, v in point.items() if k != "orbit_altitude"}
+            n = max(1, math.ceil(abs(h - h_prev) / CHAIN_STEP_M))
+            evaluations, row = 0, {}
+            for k in range(1, n + 1):
+                hk = h_prev + (h - h_prev) * k / n
+                try:
+                    c = case.with_overrides({**others, "orbit_altitude": repr(hk)})
+                    row = _max_payload(c, upper, maxiter, warm)
+                except Exception as exc:  # noqa: BLE001 - an orbit that fails is a row
+                    row = _failed_orbit(f"{type(exc).__name__}: {exc}")
+                evaluations += row["evaluations"]
+                if row["feasible"]:
+                    warm = row
+            rows.append(
+                {
+                    "index": index,
+                    **point,
+                    **row,
+                    "evaluations": evaluations,
+                    "steps": n,
+                    "wall_time_s": time.perf_counter() - t0,
+                }
+            )
+            h_prev = h
+        return rows
+
+
+def _failed_orbit(reason: str) -> dict[str, Any]:
+    return {
+        "payload_mass_kg": None,
+        "feasible": False,
+        "reason": reason,
+        "evaluations": 0,
+        "tightest": {},
+        "ascent": {},
+    }
+
+
+def _max_payload(
+    case: Case, upper: float, maxiter: int, warm: dict[str, Any] | None = None
+) -> dict[str, Any]:
     import openmdao.api as om
 
     from slv_mdao.model.problem import build_problem
@@ -143,6 +208,8 @@ def _max_payload(case: Case, upper: float, maxiter: int) -> dict[str, Any]:
     ascent = [n for n in case.variables if n not in STAGE3_VARIABLES]
     start = {n: case.variables[n].initial for n in ascent}
     payload = case.mission[PAYLOAD]
+    if warm is not None:  # the solution of the previous orbit of a chain
+        start, payload = dict(warm["ascent"]), warm["payload_mass_kg"]
     best: dict[str, Any] | None = None
     evaluations = 0
     last: dict[str, Any] = {}
@@ -304,9 +371,30 @@ def capability(
                     flush=True,
                 )
 
-        args = [(cases[i], i, points[i], upper, maxiter) for i in range(len(points))]
-        results = parallel.map_items(max_payload, args, workers=workers, on_result=report)
-        rows = {r["index"]: r for r in results}
+        if "orbit_altitude" in [a.name for a in axes]:
+            own = case.mission["orbit_altitude"]
+            chains: dict[tuple, list[tuple[int, dict[str, float]]]] = {}
+            for i, p in enumerate(points):
+                key = tuple(v for k, v in p.items() if k != "orbit_altitude")
+                chains.setdefault(key + (p["orbit_altitude"] >= own,), []).append((i, p))
+            args = [
+                (vehicle, sorted(items, key=lambda ip: abs(ip[1]["orbit_altitude"] - own)))
+                + (own, upper, maxiter)
+                for items in chains.values()
+            ]
+
+            def report_chain(k: int, chain_rows: list[dict[str, Any]]) -> None:
+                for row in chain_rows:
+                    report(k, row)
+
+            results = parallel.map_items(
+                payload_chain, args, workers=workers, on_result=report_chain
+            )
+            rows = {r["index"]: r for chain_rows in results for r in chain_rows}
+        else:  # inclination only: each orbit from the run's own ascent
+            args = [(cases[i], i, points[i], upper, maxiter) for i in range(len(points))]
+            results = parallel.map_items(max_payload, args, workers=workers, on_result=report)
+            rows = {r["index"]: r for r in results}
         table = {
             "run_dir": str(run.resolve()),
             "command": command,
@@ -319,7 +407,8 @@ def capability(
             "bounds": list(bounds or []),
             "limits_following_mission": following,
             "payload_upper_kg": upper,
-            "method": "SLSQP on the ascent variables and the payload, fd central totals",
+            "method": "SLSQP on the ascent variables and the payload, fd central totals, "
+            f"continued from the run's orbit in steps of <= {CHAIN_STEP_M / 1e3:g} km",
             "maxiter": maxiter,
             "rows": [rows[i] for i in sorted(rows)],
             "wall_time_s": time.perf_counter() - t0,

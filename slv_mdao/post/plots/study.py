@@ -205,7 +205,8 @@ def plot_pair_edges(study: dict[str, Any], title: str | None = None) -> Figure:
             ax.plot(xs_ok, [k] * len(xs_ok), "o-", color=colors[p], label=f"pair {p}")
         ax.set_yticks(range(len(pairs)), pairs)
         ax.set_xlabel(axis_title(n))
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.set_title(title or "Where each motor pair is feasible (lines: its edge)")
     return fig
 
@@ -248,7 +249,8 @@ def plot_mass_against(study: dict[str, Any], title: str | None = None) -> Figure
         ax.set_ylabel("gross lift-off mass [kg]")
         ax.set_title(f"at {fixed}" if fixed else "")
         ax.grid(alpha=0.3)
-    axs[-1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    if axs[-1].get_legend_handles_labels()[0]:
+        axs[-1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.suptitle(title or "Gross mass of each motor pair's best design")
     return fig
 
