@@ -27,6 +27,29 @@ FIGURES = ROOT / "docs" / "figures"
 G0 = 9.80665
 
 
+def grid_table(study: dict) -> str:
+    """Markdown: payload rows, altitude columns, each cell the best pair and gross mass."""
+    names = [a["name"] for a in study["axes"]]
+    xs, ys = (a["values"] for a in study["axes"])
+    cells = {(r[names[0]], r[names[1]]): r for r in study["rows"]}
+    lines = [
+        "| payload \\ altitude | " + " | ".join(f"{y / 1e3:g} km" for y in ys) + " |",
+        "|---|" + "---|" * len(ys),
+    ]
+    for x in xs:
+        row = []
+        for y in ys:
+            r = cells.get((x, y))
+            if r is None:
+                row.append("not run")
+            elif r["feasible"]:
+                row.append(f"{r['stage1_motor']}+{r['stage2_motor']} {r['gross_mass_kg']:,.0f}")
+            else:
+                row.append("infeasible")
+        lines.append(f"| {x:g} kg | " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     from slv_mdao.post.plots.study import (
         plot_capability,
@@ -50,6 +73,8 @@ def main() -> None:
         fn(study).savefig(FIGURES / f"{name}.png", dpi=100)
         print(f"wrote docs/figures/{name}.png")
     print(format_study(study))
+    print("\nthe grid (markdown):")
+    print(grid_table(study))
     rows = study["rows"]
     print(
         f"\npoints {len(rows)}, feasible {sum(r['feasible'] for r in rows)}, evaluations "
