@@ -124,15 +124,6 @@ def plot_study_map(study: dict[str, Any], title: str | None = None) -> Figure:
                 else (f"{p}\n{r['gross_mass_kg']:,.0f} kg" if p else "infeasible")
             )
             ax.text(x * sx, y * sy, text, ha="center", va="center", fontsize=8)
-    mass = np.full((len(ys), len(xs)), np.nan)
-    for i, x in enumerate(xs):
-        for j, y in enumerate(ys):
-            r = cells.get((x, y))
-            if r and r.get("feasible"):
-                mass[j, i] = r["gross_mass_kg"]
-    if len(xs) > 1 and len(ys) > 1 and np.isfinite(mass).sum() >= 4:
-        cs = ax.contour(xs * sx, ys * sy, mass, colors="k", linewidths=0.6, alpha=0.6)
-        ax.clabel(cs, fmt=lambda v: f"{v:,.0f}", fontsize=7)
     from matplotlib.patches import Patch
 
     shown = {pair_of(r) for r in study["rows"]} - {None}
