@@ -124,15 +124,6 @@ def plot_study_map(study: dict[str, Any], title: str | None = None) -> Figure:
                 else (f"{p}\n{r['gross_mass_kg']:,.0f} kg" if p else "infeasible")
             )
             ax.text(x * sx, y * sy, text, ha="center", va="center", fontsize=8)
-    mass = np.full((len(ys), len(xs)), np.nan)
-    for i, x in enumerate(xs):
-        for j, y in enumerate(ys):
-            r = cells.get((x, y))
-            if r and r.get("feasible"):
-                mass[j, i] = r["gross_mass_kg"]
-    if len(xs) > 1 and len(ys) > 1 and np.isfinite(mass).sum() >= 4:
-        cs = ax.contour(xs * sx, ys * sy, mass, colors="k", linewidths=0.6, alpha=0.6)
-        ax.clabel(cs, fmt=lambda v: f"{v:,.0f}", fontsize=7)
     from matplotlib.patches import Patch
 
     shown = {pair_of(r) for r in study["rows"]} - {None}
@@ -205,7 +196,8 @@ def plot_pair_edges(study: dict[str, Any], title: str | None = None) -> Figure:
             ax.plot(xs_ok, [k] * len(xs_ok), "o-", color=colors[p], label=f"pair {p}")
         ax.set_yticks(range(len(pairs)), pairs)
         ax.set_xlabel(axis_title(n))
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.set_title(title or "Where each motor pair is feasible (lines: its edge)")
     return fig
 
@@ -248,7 +240,8 @@ def plot_mass_against(study: dict[str, Any], title: str | None = None) -> Figure
         ax.set_ylabel("gross lift-off mass [kg]")
         ax.set_title(f"at {fixed}" if fixed else "")
         ax.grid(alpha=0.3)
-    axs[-1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    if axs[-1].get_legend_handles_labels()[0]:
+        axs[-1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.suptitle(title or "Gross mass of each motor pair's best design")
     return fig
 
