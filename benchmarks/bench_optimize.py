@@ -265,14 +265,14 @@ def main() -> None:
             f"wall, {on_cpu / TARGET_MS:.2f} CPU"
         )
 
-        if not a.quick:
+        if a.quick:
+            print("\n3. paper-size runs, serial and on 2 ranks: skipped (--quick)")
+        else:
             paper_runs(tmp)
         print(
             f"\n4. physics floor {PHYSICS_FLOOR_MS} ms             : GA loop / floor "
             f"{on_wall / PHYSICS_FLOOR_MS:.1f} (wall), {on_cpu / PHYSICS_FLOOR_MS:.1f} (CPU)"
         )
-        if a.quick:
-            print("\n3. paper-size runs, serial and on 2 ranks: skipped (--quick)")
 
 
 if __name__ == "__main__":
