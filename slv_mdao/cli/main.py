@@ -202,6 +202,23 @@ def cmd_n2(args: argparse.Namespace) -> int:
     return 0
 
 
+def _refuse_with_resume(args: argparse.Namespace, flags: Sequence[str], what: str) -> None:
+    """``--resume`` continues with the folder's own case and settings: refuse any other.
+
+    The first of ``flags`` (argparse destinations, in the order they are reported) that
+    the command line gives is refused in one line.
+    """
+    for f in flags:
+        value = getattr(args, f)
+        if value not in (None, [], False):
+            raise InputError(
+                "command line",
+                f if f == "case" else f"--{f}",
+                value,
+                f"not with --resume (the {what} continues with its own case and settings)",
+            )
+
+
 def cmd_optimize(args: argparse.Namespace) -> int:
     """``optimize``: the GA, then (unless ``--no-report``) the run folder's report."""
     from slv_mdao.optimization.run import optimize
@@ -213,29 +230,12 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         from slv_mdao.names import CASE_FILE
         from slv_mdao.optimization.run import resume
 
-        given = [
-            f
-            for f in (
-                "case",
-                "set",
-                "pop",
-                "gen",
-                "seed",
-                "out",
-                "algorithm",
-                "objective",
-                "objectives",
-            )
-            if getattr(args, f) not in (None, [])
-        ]
-        if given or args.overwrite:
-            flag = "--overwrite" if args.overwrite else given[0]
-            raise InputError(
-                "command line",
-                flag,
-                getattr(args, flag.lstrip("-"), True),
-                "not with --resume (the run continues with its own case and settings)",
-            )
+        _refuse_with_resume(
+            args,
+            ("overwrite", "case", "set", "pop", "gen", "seed", "out", "algorithm", "objective")
+            + ("objectives",),
+            "run",
+        )
         folder = check_input_folder(args.resume, "--resume")
         result = resume(
             folder,
@@ -387,30 +387,12 @@ def cmd_study(args: argparse.Namespace) -> int:
         from slv_mdao.case import load_case
         from slv_mdao.names import CASE_FILE
 
-        given = [
-            f
-            for f in (
-                "case",
-                "set",
-                "vary",
-                "bounds",
-                "pop",
-                "gen",
-                "seed",
-                "out",
-                "algorithm",
-                "objective",
-            )
-            if getattr(args, f) not in (None, [])
-        ]
-        if given or args.certify:
-            flag = given[0] if given else "certify"
-            raise InputError(
-                "command line",
-                flag if flag in ("case",) else f"--{flag}",
-                getattr(args, flag),
-                "not with --resume (the study continues with its own case and settings)",
-            )
+        _refuse_with_resume(
+            args,
+            ("case", "set", "vary", "bounds", "pop", "gen", "seed", "out", "algorithm")
+            + ("objective", "certify"),
+            "study",
+        )
         folder = check_input_folder(args.resume, "--resume")
         st = load_study_settings(folder)
         case = load_case(folder / CASE_FILE, allow_import=args.allow_import)

@@ -64,6 +64,7 @@ from slv_mdao.names import (
 from slv_mdao.optimization import parallel
 from slv_mdao.optimization.driver import RobustPymooDriver
 from slv_mdao.optimization.recorder import RunRecorder
+from slv_mdao.optimization.run import configure_run
 from slv_mdao.optimization.runfolder import (
     RunInterrupted,
     RunStopped,
@@ -345,17 +346,7 @@ def make_pareto_driver(
     driver.alg_settings["pop_size"] = opt.pop_size
     driver.alg_settings["sampling"] = SeededSampling(seeds)
     driver.run_settings["termination"] = ("n_gen", opt.generations)
-    driver.run_settings["seed"] = opt.seed
-    driver.run_settings["verbose"] = False
-    if callback is not None:
-        driver.run_settings["callback"] = callback
-    rec = driver.recording_options
-    rec["record_desvars"] = True
-    rec["record_objectives"] = True
-    rec["record_constraints"] = True
-    rec["record_inputs"] = False
-    rec["includes"] = []
-    return driver
+    return configure_run(driver, opt.seed, callback)
 
 
 def optimize_front(

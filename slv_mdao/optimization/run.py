@@ -323,6 +323,18 @@ def make_driver(
         driver.run_settings["termination"] = ("n_eval", max(budget - pop_size, pop_size))
     else:
         driver.run_settings["termination"] = ("n_gen", generations)
+    return configure_run(driver, seed, callback)
+
+
+def configure_run(
+    driver: RobustPymooDriver, seed: int, callback: Callback | None
+) -> RobustPymooDriver:
+    """Set a driver's seed, callback and what every run records.
+
+    Each evaluated case's design variables, objectives and constraints are recorded (no
+    inputs, no other outputs); ``optimize`` and the Pareto front configure their drivers
+    here.
+    """
     driver.run_settings["seed"] = seed
     driver.run_settings["verbose"] = False
     if callback is not None:
