@@ -62,7 +62,7 @@ from slv_mdao.data.textfile import read_text
 from slv_mdao.errors import InputError
 from slv_mdao.names import ALGORITHMS, BUILTIN_OBJECTIVES, MOTOR_SLOTS, registered_objectives
 
-_VARIABLE_DESCRIPTIONS = {
+_STAGE3_DESCRIPTIONS = {
     "motor_length": "third-stage case cylindrical length L_m3",
     "motor_diameter": "third-stage motor diameter D_m3",
     "chamber_pressure": "third-stage chamber pressure p_c3",
@@ -70,6 +70,8 @@ _VARIABLE_DESCRIPTIONS = {
     "grain_shape_coeff": "third-stage grain shape coefficient k_s3",
     "burn_rate": "third-stage propellant burning rate u_3",
     "grain_density": "third-stage propellant density rho_gn3",
+}
+_ASCENT_DESCRIPTIONS = {
     "vertical_time": "end of the vertical rise t_v",
     "pitchover_end_time": "end of the pitch-over t_m",
     "coast1_time": "coast between stage-1 burnout and stage-2 ignition t_c1",
@@ -77,6 +79,11 @@ _VARIABLE_DESCRIPTIONS = {
     "alpha_max": "largest |angle of attack| of the pitch-over",
     "maneuver_param": "pitch-over maneuver parameter a_m",
 }
+_VARIABLE_DESCRIPTIONS = {**_STAGE3_DESCRIPTIONS, **_ASCENT_DESCRIPTIONS}
+#: The third-stage motor's design variables (the vehicle, with the two catalog motors).
+STAGE3_VARIABLES: tuple[str, ...] = tuple(_STAGE3_DESCRIPTIONS)
+#: The ascent's design variables (the trajectory).
+ASCENT_VARIABLES: tuple[str, ...] = tuple(_ASCENT_DESCRIPTIONS)
 #: The continuous design variables (paper Table 3, X3-X15): name -> (units, description);
 #: the units are those of the variable's range (slv_mdao.data.parameters.VARIABLE_RANGES).
 CONTINUOUS_VARIABLES: dict[str, tuple[str | None, str]] = {

@@ -44,7 +44,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from slv_mdao.case import Case, load_case, parse_case
+from slv_mdao.case import STAGE3_VARIABLES, Case, load_case, parse_case
 from slv_mdao.data.parameters import MISSION_RANGES
 from slv_mdao.errors import InputError
 from slv_mdao.feasibility import is_feasible
@@ -60,16 +60,6 @@ from slv_mdao.optimization import parallel
 from slv_mdao.optimization.runfolder import claim_folder, read_settings, write_json_atomic
 from slv_mdao.optimization.study import Axis, base_case, check_axes, grid, point_cases
 
-#: The third-stage motor's design variables: fixed at the run's values (the vehicle).
-STAGE3_VARIABLES: tuple[str, ...] = (
-    "motor_length",
-    "motor_diameter",
-    "chamber_pressure",
-    "exit_pressure",
-    "grain_shape_coeff",
-    "burn_rate",
-    "grain_density",
-)
 #: Names ``capability --vary`` accepts: the orbit (the vehicle and its payload are the
 #: answer, not an input).
 CAPABILITY_NAMES: tuple[str, ...] = ("orbit_altitude", "inclination")
