@@ -285,6 +285,17 @@ class GuardedDriverBase(om.pymooDriver):
         return super()._get_name()
 
 
+#: What a mixed-variable multi-objective pymooDriver supports (``Driver.supports`` keys).
+MIXED_MULTIOBJECTIVE_SUPPORTS: tuple[str, ...] = (
+    "inequality_constraints",
+    "two_sided_constraints",
+    "equality_constraints",
+    "linear_constraints",
+    "multiple_objectives",
+    "integer_design_vars",
+)
+
+
 class MixedMultiObjectiveMixin:
     """Lets a pymooDriver subclass run MixedVariableGA on more than one objective.
 
@@ -306,14 +317,7 @@ class MixedMultiObjectiveMixin:
         # stock method still ends with these statements.
         Driver._setup_driver(self, problem)
         self.supports._read_only = False
-        for key in (
-            "inequality_constraints",
-            "two_sided_constraints",
-            "equality_constraints",
-            "linear_constraints",
-            "multiple_objectives",
-            "integer_design_vars",
-        ):
+        for key in MIXED_MULTIOBJECTIVE_SUPPORTS:
             self.supports[key] = True
         self.supports._read_only = True
         self._model_ran = False

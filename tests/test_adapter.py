@@ -581,15 +581,7 @@ def test_pymoo_sampling_calls_do():
 
 
 def _setup_flags(driver):
-    keys = (
-        "inequality_constraints",
-        "two_sided_constraints",
-        "equality_constraints",
-        "linear_constraints",
-        "multiple_objectives",
-        "integer_design_vars",
-    )
-    return {k: driver.supports[k] for k in keys}
+    return {k: driver.supports[k] for k in adapter.MIXED_MULTIOBJECTIVE_SUPPORTS}
 
 
 def test_mixed_multiobjective_setup_matches_the_stock_one_on_one_objective():
