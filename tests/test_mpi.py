@@ -293,3 +293,22 @@ def test_enumerate_on_two_ranks_equals_the_pool(tmp_path):
     assert got == want
     assert sorted(os.listdir(ranks / "pairs")) == sorted(os.listdir(pool / "pairs"))
     assert json.loads((ranks / "run.json").read_text())["mpi_ranks"] == 2
+
+
+def test_study_on_two_ranks_equals_the_pool(tmp_path):
+    """``study`` under mpiexec: the points split over the ranks, the rows of a pool run."""
+    flags = ["--vary", "payload_mass=90,110", "--pop", "10", "--gen", "8", "--quiet"]
+    pool, ranks = tmp_path / "pool", tmp_path / "mpi"
+    p = run([EXE, "study", str(PAPER_CASE), "--out", str(pool), "--workers", "2", *flags])
+    assert p.returncode in (0, 1), p.stderr
+    p = run(mpi() + [EXE, "study", str(PAPER_CASE), "--out", str(ranks), *flags])
+    assert p.returncode in (0, 1), p.stderr
+
+    def rows(folder):
+        study = json.loads((folder / "study.json").read_text())
+        assert study["complete"]
+        return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in study["rows"]]
+
+    assert json.loads((ranks / "study.json").read_text())["mpi_ranks"] == 2
+    got, want = rows(ranks), rows(pool)
+    assert len(got) == 2 and got == want
