@@ -151,3 +151,20 @@ def test_optimize_and_report_commands(paper_case_path, tmp_path, capsys):
     assert (out / "figures" / "flight.svg").is_file()
     assert main(["optimize", str(paper_case_path), "--pop", "1", "--out", str(out)]) == 2
     assert main(["report", str(tmp_path / "nothing")]) == 2
+
+
+def test_the_interrupt_line_names_what_each_command_keeps():
+    """optimize keeps result.json; enumerate and study say their own file."""
+    from slv_mdao.cli.main import _stop_message
+    from slv_mdao.names import CERTIFICATE_FILE, RESULT_FILE, STUDY_JSON
+    from slv_mdao.optimization.runfolder import RunInterrupted
+
+    run = RunInterrupted("SIGINT")
+    run.out_dir = "runs/a"
+    assert RESULT_FILE in _stop_message(run, True)
+    for kept, hint in ((CERTIFICATE_FILE, "enumerate"), (STUDY_JSON, "study")):
+        exc = RunInterrupted("SIGINT")
+        exc.out_dir, exc.kept = "runs/b", f"{kept}: what is done"
+        exc.resume_hint = f"slv-mdao {hint} --resume runs/b"
+        line = _stop_message(exc, True)
+        assert kept in line and RESULT_FILE not in line and f"{hint} --resume" in line

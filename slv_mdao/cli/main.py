@@ -27,6 +27,7 @@ from slv_mdao.cli.checks import (
     image_suffixes,
 )
 from slv_mdao.errors import InputError
+from slv_mdao.names import RESULT_FILE
 from slv_mdao.optimization.parallel import barrier, is_root
 
 EXIT_INPUT_ERROR = 2  # also slv_mdao.optimization.runfolder.EXIT_INPUT_ERROR
@@ -778,9 +779,10 @@ def _stop_message(exc: BaseException, interrupted: bool) -> str:
     what = f"{result['evaluations']} evaluations recorded" if "evaluations" in result else ""
     if interrupted:
         again = getattr(exc, "resume_hint", None) or f"slv-mdao optimize --resume {out}"
+        kept = getattr(exc, "kept", None) or f"{RESULT_FILE}: best so far, status interrupted"
         return (
             f"interrupted ({exc}); {what or 'partial results kept'} in {out}"
-            f" (result.json: best so far, status interrupted); next: {again}"
+            f" ({kept}); next: {again}"
         )
     hint = ""
     if getattr(exc, "exit_code", None) == 3 and result.get("out_dir"):  # a recorder fault

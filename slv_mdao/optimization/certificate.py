@@ -399,7 +399,7 @@ def enumerate_pairs(
     try:
         if resume:  # the case and overrides the certificate started with
             settings.update(parallel.root_decides(_check_resumable, out, settings))
-        with _StopOnSignalNow():
+        with StopOnSignalNow():
             return _enumerate(case, out, settings, resume, progress and parallel.is_root())
     finally:
         for lock in held:
@@ -426,7 +426,7 @@ def _check_resumable(out: Path, settings: dict[str, Any]) -> dict[str, Any]:
     return {k: old[k] for k in ("case", "overrides") if k in old}
 
 
-class _StopOnSignalNow:
+class StopOnSignalNow:
     """SIGINT/SIGTERM raise :class:`RunInterrupted` at once in the (waiting) parent."""
 
     def __enter__(self):
@@ -510,6 +510,7 @@ def _enumerate(
         exc.result = write("interrupted")
         exc.result["out_dir"] = str(out)
         exc.resume_hint = f"slv-mdao enumerate --resume {out}"
+        exc.kept = f"{CERTIFICATE_FILE}: the pairs done"
         if root:
             update_status(out, "interrupted", pairs_done=len(entries))
         raise

@@ -671,9 +671,9 @@ def run_study(
     try:
         if resume:  # the case, overrides and command the study started with
             settings.update(parallel.root_decides(_check_resumable, out, settings))
-        from slv_mdao.optimization.certificate import _StopOnSignalNow
+        from slv_mdao.optimization.certificate import StopOnSignalNow
 
-        with _StopOnSignalNow():
+        with StopOnSignalNow():
             return _study(case, cases, points, out, settings, workers, resume, progress)
     finally:
         for lock in held:
@@ -795,6 +795,7 @@ def _study(
         exc.result = write("interrupted")
         exc.result["out_dir"] = str(out)
         exc.resume_hint = f"slv-mdao study --resume {out}"
+        exc.kept = f"{STUDY_JSON}: the points done"
         if root:
             update_status(out, "interrupted", points_done=len(rows))
         raise
