@@ -1,5 +1,7 @@
 """PairNichingGA: niching survival and the SLSQP polish inside the pymooDriver flow."""
 
+from pathlib import Path
+
 import numpy as np
 import openmdao.api as om
 from pymoo.core.individual import Individual
@@ -107,3 +109,29 @@ def test_polish_log_in_result(paper_case, tmp_path):
     row = saved["polish"][0]
     assert {"generation", "pair", "start_F", "end_F", "evaluations"} <= set(row)
     assert sum(r["evaluations"] for r in saved["polish"]) < saved["evaluations"]
+
+
+def test_the_polish_leaves_pinned_variables_alone(paper_case, tmp_path):
+    """A variable pinned by lower = upper (a fixed vehicle) gets no finite difference: a
+    zero step would divide by zero and feed SLSQP a NaN gradient."""
+    import json
+    import warnings
+
+    from slv_mdao.optimization.capability import fixed_vehicle
+
+    design = json.loads((Path(__file__).parent / "golden" / "certified_optimum.json").read_text())
+    case = fixed_vehicle(paper_case, design["design"])
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message="invalid value encountered in divide")
+        res = optimize(
+            case,
+            pop_size=20,
+            generations=100,
+            seed=1,
+            out_dir=tmp_path / "r",
+            algorithm="PairNichingGA",
+            progress=False,
+        )
+    assert res["polish"], "the schedule polished"
+    for name in ("motor_length", "grain_density"):  # pinned: never moved
+        assert res["final_point"]["design"][name] == design["design"][name]

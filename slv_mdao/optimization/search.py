@@ -186,10 +186,13 @@ class PairPolishCallback(Callback):
         from scipy.optimize import minimize
 
         problem = algorithm.problem
-        names = [k for k, v in problem.vars.items() if k not in MOTOR_KEYS]
+        # a variable pinned by lower = upper (a fixed vehicle) has no gradient to take
+        names = [
+            k for k, v in problem.vars.items() if k not in MOTOR_KEYS and v.bounds[1] > v.bounds[0]
+        ]
         lo = np.array([problem.vars[k].bounds[0] for k in names], dtype=float)
         hi = np.array([problem.vars[k].bounds[1] for k in names], dtype=float)
-        fixed = {k: ind.X[k] for k in MOTOR_KEYS}
+        fixed = {k: ind.X[k] for k in problem.vars if k not in names}
         x0 = np.array([ind.X[k] for k in names], dtype=float)
         n0 = algorithm.evaluator.n_eval
         cap = self._cap(algorithm)
