@@ -79,7 +79,8 @@ _OUTPUTS_3D: dict[str, tuple[str | None, str]] = {
 
 #: Options of the flight: the aerodynamic grids and the model choices (structure, not
 #: physical numbers); TrajectoryGroup declares the same and passes them on.
-FLIGHT_OPTIONS = (
+#: The options both kernels' wrappers take (``simulate`` and ``simulate3d``).
+KERNEL_OPTIONS = (
     "mach",
     "alpha_deg",
     "atmosphere",
@@ -88,10 +89,8 @@ FLIGHT_OPTIONS = (
     "kick_steering",
     "fairing_jettison",
     "steps",
-    "earth",
-    "site",
-    "j2",
 )
+FLIGHT_OPTIONS = (*KERNEL_OPTIONS, "earth", "site", "j2")
 
 
 def declare_flight_options(options) -> None:
@@ -234,19 +233,7 @@ class TrajectoryComp(om.ExplicitComponent):
             values = {k: inputs[k] for k in names if k in inputs}
         else:  # the component's own inputs: all of them
             values = {k: inputs[k] for k in names}
-        common = {
-            key: opt[key]
-            for key in (
-                "mach",
-                "alpha_deg",
-                "atmosphere",
-                "gravity",
-                "aerodynamics",
-                "kick_steering",
-                "fairing_jettison",
-                "steps",
-            )
-        }
+        common = {key: opt[key] for key in KERNEL_OPTIONS}
         if opt["earth"] == "rotating-3d":
             site = opt["site"]
             where = {
