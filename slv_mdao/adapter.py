@@ -34,6 +34,8 @@ SqliteRecorder's table layout          :func:`read_driver_cases`
 ``pymooDriver._setup_driver`` checks   :class:`MixedMultiObjectiveMixin`
 the ``_auto_ivc.`` source prefix       :func:`is_automatic_ivc_output`
 ``Vector._views`` (name lookups)       :func:`variable_views`
+``Driver._get_voi_val`` (responses)    ``GuardedDriverBase.read_responses``
+``pymooProblem._evaluate``             :func:`install_pymoo_evaluation`
 =====================================  ==========================================
 """
 
@@ -268,6 +270,35 @@ class GuardedDriverBase(om.pymooDriver):
         for name in plan.others:
             self._set_design_var(name, vec[name], set_remote=True, units=meta[name].get("units"))
 
+    # -- the responses of an evaluation, read by one plan ---------------------------------
+    def read_responses(self) -> np.ndarray | None:
+        """Objectives then constraints of the model's current state, driver-scaled, flat.
+
+        The driver's objective and constraint vectors are filled as
+        ``get_objective_values`` / ``get_constraint_values`` fill them (a
+        :class:`ResponsePlan`, bit for bit the same values). ``None`` when a response needs
+        the stock way (units, indices across ranks, a discrete objective).
+        """
+        model = self._problem().model
+        out = model._outputs.asarray()
+        plan = getattr(self, "_response_plan", None)
+        if plan is None or not plan.valid_for(self, out):
+            plan = self._response_plan = ResponsePlan(self, model, out)
+        return plan.read(self, out) if plan.ok else None
+
+    @property
+    def response_plan(self) -> ResponsePlan | None:
+        """The plan of the last :meth:`read_responses` (``None`` before)."""
+        return getattr(self, "_response_plan", None)
+
+    def flat_responses(self) -> np.ndarray | None:
+        """The current evaluation's :meth:`read_responses` values, if pymoo may use them.
+
+        :class:`PymooEvaluation` fills pymoo's ``F``, ``G`` and ``H`` from them; ``None``
+        (the default) makes it read the values by name (``get_objective_values``).
+        """
+        return None
+
     # -- public methods to implement ------------------------------------------------------
     def run_evaluation(self, run_model: Callable[[], Any]) -> Any:
         """Run one model evaluation (``run_model()``); override to guard it."""
@@ -394,6 +425,264 @@ class DesvarCopyPlan:
             and driver._vectors["design_var"] is self.vector
             and self.vector.asarray() is self.vector_data
         )
+
+
+def _output_positions(model: om.Group, out: np.ndarray, src: str, indices) -> np.ndarray | None:
+    """Positions of output ``src`` (at ``indices``) in the model's flat output array ``out``.
+
+    ``None`` when the output is not a plain strided view of that array. ``Vector._abs_get_val``
+    (the flat view of an output by absolute name) is private; ``Driver._get_voi_val`` and
+    ``Driver._set_design_var`` read the output the same way.
+    """
+    if not model._outputs._contains_abs(src):
+        return None
+    view = model._outputs._abs_get_val(src)
+    base = out.__array_interface__["data"][0]
+    offset = view.__array_interface__["data"][0] - base
+    if not np.shares_memory(view, out) or view.strides != (out.itemsize,) or offset % out.itemsize:
+        return None
+    positions = np.arange(view.size) + offset // out.itemsize
+    if indices is not None:
+        positions = positions[indices.as_array()]
+    return np.atleast_1d(positions).astype(np.intp)
+
+
+class ResponsePlan:
+    """Where the driver's objectives and constraints sit in the model's flat output array.
+
+    ``Driver.get_objective_values`` and ``get_constraint_values`` fill the driver's
+    objective and constraint vectors through ``Driver._get_voi_val``, one name at a time
+    (metadata look-ups, a copy, a unit check each: about 3 microseconds a response). For
+    responses that it would only copy (continuous, local, not distributed, no ``units`` of
+    their own) the plan reads them all with one indexed copy into the same vectors, then
+    scales them with the driver's own autoscaler, as the stock methods do: the values are
+    bit for bit the stock ones (``tests/test_adapter.py``). ``ok`` is False when one
+    response needs the stock way; the driver then uses the stock methods.
+
+    Private OpenMDAO state read here, as the stock methods read it: ``Driver._objs`` and
+    ``Driver._cons`` (metadata: ``source``, ``indices``, ``units``, ``discrete``),
+    ``Driver._remote_objs``, ``Driver._remote_cons``, ``Driver._dist_driver_vars``,
+    ``Driver._vectors`` and ``OptimizerVector._driver_scaling`` (the flag that
+    ``update_from_model`` clears before it fills the vector).
+    """
+
+    def __init__(self, driver: om.Driver, model: om.Group, out: np.ndarray) -> None:
+        self.out_key = (out.__array_interface__["data"][0], out.size)
+        self.metas = (driver._objs, driver._cons)
+        self.vectors = (driver._vectors["objective"], driver._vectors["constraint"])
+        self.ok = True
+        self.index: list[np.ndarray] = []
+        self.slices: list[dict[str, slice]] = []
+        remotes = (driver._remote_objs, driver._remote_cons)
+        for metas, vec, remote in zip(self.metas, self.vectors, remotes, strict=True):
+            idx, slices = [], {}
+            for name, meta in metas.items():
+                positions = None
+                if not (
+                    meta.get("discrete")
+                    or name in remote
+                    or name in driver._dist_driver_vars
+                    or meta.get("units") is not None
+                ):
+                    positions = _output_positions(model, out, meta["source"], meta["indices"])
+                if positions is None or vec.metadata[name]["slice"] is None:
+                    self.ok = False
+                    return
+                slices[name] = vec.metadata[name]["slice"]
+                idx.append(positions)
+            index = np.concatenate(idx) if idx else np.zeros(0, dtype=np.intp)
+            if index.size != vec.asarray().size:
+                self.ok = False
+                return
+            self.index.append(index)
+            self.slices.append(slices)
+        self.n_objectives = self.vectors[0].asarray().size
+
+    def valid_for(self, driver: om.Driver, out: np.ndarray) -> bool:
+        """True while the driver's responses and the model's output array are the same."""
+        return (
+            (out.__array_interface__["data"][0], out.size) == self.out_key
+            and driver._objs is self.metas[0]
+            and driver._cons is self.metas[1]
+            and driver._vectors["objective"] is self.vectors[0]
+            and driver._vectors["constraint"] is self.vectors[1]
+        )
+
+    def read(self, driver: om.Driver, out: np.ndarray) -> np.ndarray:
+        """Fill the driver's objective and constraint vectors, driver-scaled, from ``out``.
+
+        Returns the objectives then the constraints as one flat array (a copy).
+        """
+        scale = (
+            driver._autoscaler.apply_objective_scaling,
+            driver._autoscaler.apply_constraint_scaling,
+        )
+        for vec, index, apply in zip(self.vectors, self.index, scale, strict=True):
+            vec._driver_scaling = False  # as OptimizerVector.update_from_model
+            vec.asarray()[:] = out[index]
+            apply(vec)
+        return np.concatenate([vec.asarray() for vec in self.vectors])
+
+    def split(self, flat: np.ndarray) -> tuple[dict, dict]:
+        """The objectives' and constraints' dicts (as the stock methods return them)."""
+        n = self.n_objectives
+        parts = (flat[:n], flat[n:])
+        return tuple(
+            {name: part[sl].reshape(-1).copy() for name, sl in slices.items()}
+            for part, slices in zip(parts, self.slices, strict=True)
+        )
+
+
+class PymooEvaluation:
+    """``pymooProblem._evaluate`` for MixedVariableGA's dict designs, planned once.
+
+    pymooDriver's ``pymooProblem._evaluate`` (3.45) writes each design variable of the
+    pymoo design into the driver's design-var vector by name, sets the discrete ones, runs
+    the model, then reads the objectives and constraints by name into pymoo's ``F``, ``G``
+    and ``H``. This does the same for the dict designs of ``MixedVariableGA``, with the
+    positions found once: one indexed write of the continuous values, the discrete ones
+    through ``Driver._set_design_var`` as the stock code, the model run by the stock
+    ``pymooProblem._run_model`` (its recording context and relevance), and, when the
+    driver has the flat responses of the evaluation (:meth:`GuardedDriverBase.flat_responses`),
+    ``F``, ``G`` and ``H`` by one indexed read each; otherwise the stock loops. Any other
+    design (an array) goes to the stock method. ``tests/test_adapter.py`` compares the
+    ``out`` dict and the model's state with the stock method's, bit for bit.
+
+    Private pymooDriver state read here, as the stock method reads it:
+    ``pymooProblem.x_info``, ``obj_info``, ``ieq_con_info``, ``eq_con_info``,
+    ``_run_model``, ``_handle_callback_exception``; ``Driver._designvars_discrete``,
+    ``Driver._set_design_var`` and ``Driver._vectors['design_var']``.
+    """
+
+    def __init__(self, problem: Any, driver: om.Driver) -> None:
+        self.problem = problem
+        self.driver = driver
+        self.stock = problem._evaluate
+        vec = driver._vectors["design_var"]
+        self.dv_vec = vec
+        cont_keys, cont_pos, cont_names, discrete = [], [], [], []
+        for name, indices in zip(problem.x_info["vars"], problem.x_info["indices"], strict=True):
+            keys = [pymoo_variable_name(name, i) for i in range(len(indices))]
+            if name in driver._designvars_discrete:
+                discrete.append((name, keys))
+            else:
+                positions = range(vec.asarray().size)[vec.metadata[name]["slice"]]
+                if len(positions) != len(keys):
+                    raise RuntimeError(f"design variable {name}: sizes differ in pymooDriver")
+                cont_keys += keys
+                cont_pos += list(positions)
+                cont_names.append(name)
+        self.cont_keys = tuple(cont_keys)
+        self.cont_pos = np.array(cont_pos, dtype=np.intp)
+        self.cont_names = cont_names
+        self.discrete = tuple(discrete)
+        self.n_f = problem.obj_info["size"]
+        self.n_g = len(problem.ieq_con_info["bound"])
+        self.n_h = len(problem.eq_con_info["equals"])
+        self._response_layout = None  # positions in the flat responses, at first use
+
+    def _layout(self, plan: ResponsePlan) -> tuple:
+        """Positions of F, G and H in the driver's flat responses (objectives, constraints)."""
+        offsets = {}
+        for k, slices in enumerate(plan.slices):
+            base = 0 if k == 0 else plan.n_objectives
+            for name, sl in slices.items():
+                offsets[(k, name)] = np.arange(base + sl.start, base + sl.stop)
+        p = self.problem
+        f_src = np.empty(self.n_f, dtype=np.intp)
+        for name, indices in zip(p.obj_info["vars"], p.obj_info["indices"], strict=True):
+            f_src[indices] = offsets[(0, name)]
+        g_src = np.empty(self.n_g, dtype=np.intp)
+        upper = np.zeros(self.n_g, dtype=bool)
+        for name, indices, is_upper in zip(
+            p.ieq_con_info["vars"],
+            p.ieq_con_info["indices"],
+            p.ieq_con_info["is_upper"],
+            strict=True,
+        ):
+            g_src[indices] = offsets[(1, name)]
+            upper[indices] = is_upper
+        h_src = np.empty(self.n_h, dtype=np.intp)
+        for name, indices in zip(p.eq_con_info["vars"], p.eq_con_info["indices"], strict=True):
+            h_src[indices] = offsets[(1, name)]
+        return plan, f_src, g_src, upper, h_src
+
+    def __call__(self, x, out, *args, **kwargs) -> None:
+        """Evaluate design ``x`` into pymoo's ``out`` (``F``, ``G``, ``H``)."""
+        if not isinstance(x, dict):
+            return self.stock(x, out, *args, **kwargs)
+        problem, driver = self.problem, self.driver
+        model = driver._problem().model
+        out["F"] = np.empty(self.n_f)
+        out["G"] = np.empty(self.n_g)
+        out["H"] = np.empty(self.n_h)
+        try:
+            vec = self.dv_vec
+            vec.asarray()[self.cont_pos] = [x[k] for k in self.cont_keys]
+            for name, keys in self.discrete:
+                driver._set_design_var(name, np.array([x[k] for k in keys]))
+            vec.driver_scaling = True
+            driver._set_design_vars(desvar_names=self.cont_names, driver_scaling=True)
+            problem._run_model()
+            flat = getattr(driver, "flat_responses", lambda: None)()
+            if flat is not None:
+                self._fill_from_flat(flat, out)
+            else:
+                self._fill_stock(out)
+        except Exception:
+            problem._handle_callback_exception(model)
+            out["F"] = np.full(len(out["F"]), np.nan)
+            out["G"] = np.full(len(out["G"]), np.nan)
+            out["H"] = np.full(len(out["H"]), np.nan)
+
+    def _fill_from_flat(self, flat: np.ndarray, out: dict) -> None:
+        layout = self._response_layout
+        plan = self.driver.response_plan
+        if layout is None or layout[0] is not plan:
+            layout = self._response_layout = self._layout(plan)
+        _, f_src, g_src, upper, h_src = layout
+        p = self.problem
+        out["F"][:] = flat[f_src]
+        g = flat[g_src]
+        bound = p.ieq_con_info["bound"]
+        out["G"][:] = np.where(upper, g - bound, bound - g)
+        out["H"][:] = p.eq_con_info["equals"] - flat[h_src]
+
+    def _fill_stock(self, out: dict) -> None:
+        # pymooProblem._evaluate's own filling, for a failed evaluation (the penalties)
+        p, driver = self.problem, self.driver
+        obj_vals = driver.get_objective_values()
+        for name, indices in zip(p.obj_info["vars"], p.obj_info["indices"], strict=True):
+            out["F"][indices] = obj_vals[name].flatten()
+        con_vals = driver.get_constraint_values()
+        for name, indices, is_upper in zip(
+            p.ieq_con_info["vars"],
+            p.ieq_con_info["indices"],
+            p.ieq_con_info["is_upper"],
+            strict=True,
+        ):
+            bound = p.ieq_con_info["bound"][indices]
+            if is_upper:
+                out["G"][indices] = con_vals[name].flatten() - bound
+            else:
+                out["G"][indices] = bound - con_vals[name].flatten()
+        for name, indices in zip(p.eq_con_info["vars"], p.eq_con_info["indices"], strict=True):
+            equals = p.eq_con_info["equals"][indices]
+            out["H"][indices] = equals - con_vals[name].flatten()
+
+
+def install_pymoo_evaluation(problem: Any, driver: om.Driver) -> None:
+    """Give pymooDriver's problem the planned evaluation (:class:`PymooEvaluation`), once.
+
+    pymoo calls ``problem._evaluate(x, out)`` for each design (serially, or from
+    pymooDriver's MPI runner on each rank); the instance attribute takes the method's
+    place. A problem that is not pymooDriver's (no ``x_info``) is left alone.
+    """
+    if isinstance(problem.__dict__.get("_evaluate"), PymooEvaluation):
+        return
+    if not all(hasattr(problem, a) for a in ("x_info", "obj_info", "ieq_con_info", "_run_model")):
+        return
+    problem._evaluate = PymooEvaluation(problem, driver)
 
 
 def recorders_of(driver: om.Driver) -> list:
@@ -663,7 +952,11 @@ class BatchEvaluatorBase(Evaluator):
         def run() -> None:
             super(BatchEvaluatorBase, self)._eval(problem, pop, evaluate_values_of, **kwargs)
 
+        self.prepare(problem)
         self.evaluate_batch(len(pop), run)
+
+    def prepare(self, problem: Any) -> None:
+        """Called with the problem before each batch (override; e.g. to plan its evaluation)."""
 
     def evaluate_batch(self, n: int, run: Callable[[], None]) -> None:
         """Evaluate a batch of ``n`` individuals (``run()``); override to wrap it."""

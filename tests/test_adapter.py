@@ -4,6 +4,7 @@ A failure here means an upstream release renamed or re-signed a hook that slv_md
 relies on: the message names it. ``pyproject.toml`` pins the tested versions.
 """
 
+import functools
 import inspect
 import sqlite3
 
@@ -650,3 +651,128 @@ def test_mixed_multiobjective_runs_two_objectives_with_an_integer():
     front = drv.pymoo_results.opt.get("F")
     assert front.shape[1] == 2 and len(front) >= 2  # a front, not a single point
     assert drv.iter_count > 8
+
+
+def _response_problem(with_units: bool):
+    """A small problem with scaled, indexed and (optionally) unit-converted responses, one
+    integer design variable and an analysis error beyond x0 = 2.5."""
+
+    class Guarded(om.ExplicitComponent):
+        def setup(self):
+            self.add_input("x", np.ones(3))
+            self.add_discrete_input("k", 1)
+            self.add_output("y", 1.0)
+            self.add_output("c", np.zeros(3), units="m")
+            self.add_output("h", 0.0)
+
+        def compute(self, inputs, outputs, discrete_inputs, discrete_outputs):
+            x, k = inputs["x"], discrete_inputs["k"]
+            if x[0] > 2.5:
+                raise om.AnalysisError("x0 beyond 2.5")
+            outputs["y"] = np.sum(x**2) + k
+            outputs["c"] = x - k
+            outputs["h"] = x[1] * k - 1.0
+
+    p = om.Problem(reports=False)
+    ivc = p.model.add_subsystem("ivc", om.IndepVarComp(), promotes=["*"])
+    ivc.add_output("x", np.array([0.5, 1.5, 2.5]))
+    ivc.add_discrete_output("k", 1)
+    p.model.add_subsystem("f", Guarded(), promotes=["*"])
+    p.model.add_design_var("x", lower=0.0, upper=3.0, ref0=0.1, ref=2.7)
+    p.model.add_design_var("k", lower=0, upper=3)
+    p.model.add_objective("y", ref0=0.5, ref=7.0)
+    p.model.add_constraint("c", upper=1.0, indices=[0, 2], scaler=3.0)
+    p.model.add_constraint(
+        "c", lower=-2.0, alias="c_low", indices=[1], units="cm" if with_units else None
+    )
+    p.model.add_constraint("h", equals=0.25)
+    p.driver = RobustPymooDriver(optimizer="MixedVariableGA")
+    p.driver.alg_settings["pop_size"] = 4
+    p.driver.run_settings["termination"] = ("n_gen", 1)
+    p.setup()
+    p.final_setup()
+    return p
+
+
+@pytest.mark.parametrize("with_units", [False, True])
+def test_response_plan_reads_what_the_stock_methods_read(with_units):
+    """GuardedDriverBase.read_responses against Driver.get_objective/constraint_values."""
+    p = _response_problem(with_units)
+    drv = p.driver
+    for x, k in ((np.array([0.3, 1.1, 2.2]), 2), (np.array([1.7, 0.2, 0.9]), 0)):
+        p.set_val("x", x)
+        p.set_val("k", k)
+        p.run_model()
+        stock_obj = Driver.get_objective_values(drv)
+        stock_con = Driver.get_constraint_values(drv)
+        flat = drv.read_responses()
+        plan = drv.response_plan
+        if with_units:  # a unit conversion: the plan refuses, the stock way is used
+            assert flat is None and not plan.ok
+            continue
+        assert plan.ok
+        expected = np.concatenate([np.ravel(v) for v in (*stock_obj.values(), *stock_con.values())])
+        assert np.array_equal(flat, expected)
+        objs, cons = plan.split(flat)
+        for mine, stock in ((objs, stock_obj), (cons, stock_con)):
+            assert list(mine) == list(stock)
+            for name in stock:
+                assert mine[name].shape == stock[name].shape
+                assert np.array_equal(mine[name], stock[name]), name
+
+
+def test_pymoo_evaluation_fills_what_the_stock_evaluate_fills():
+    """PymooEvaluation against pymooProblem._evaluate: the same out dict and model state,
+    for feasible designs, an unplanned response (units) and a failed evaluation."""
+    from openmdao.drivers.pymoo_driver import pymooProblem
+
+    for with_units in (False, True):
+        p = _response_problem(with_units)
+        p.run_driver()
+        problem = p.driver._moo_prob
+        assert isinstance(problem, pymooProblem)
+        # pymooDriver's problem was given the planned evaluation by the driver's evaluator
+        assert isinstance(problem.__dict__.get("_evaluate"), adapter.PymooEvaluation)
+        planned = problem.__dict__["_evaluate"]
+        rng = np.random.default_rng(7)
+        designs = []
+        for _ in range(4):
+            x = {adapter.pymoo_variable_name("x", i): v for i, v in enumerate(rng.random(3))}
+            x[adapter.pymoo_variable_name("k")] = int(rng.integers(0, 4))
+            designs.append(x)
+        designs.append({**designs[0], adapter.pymoo_variable_name("x", 0): 1.0})  # x0 > 2.5
+        for x in designs:
+            outs = []
+            for evaluate in (planned, functools.partial(pymooProblem._evaluate, problem)):
+                out = {}
+                evaluate(dict(x), out)
+                outs.append((out, p.get_val("x").copy(), p.get_val("k")))
+            (a, xa, ka), (b, xb, kb) = outs
+            assert np.array_equal(xa, xb) and ka == kb
+            for key in ("F", "G", "H"):
+                assert a[key].shape == b[key].shape, key
+                assert np.array_equal(a[key], b[key]), (with_units, key, a[key], b[key])
+        assert p.driver.failure_counts["analysis_error"] >= 2  # the last design failed twice
+        assert p.driver.response_plan.ok is (not with_units)  # the planned read was used
+
+
+def test_pymoo_problem_hooks_of_the_planned_evaluation():
+    from openmdao.drivers.pymoo_driver import pymooProblem
+    from pymoo.core.problem import ElementwiseEvaluationFunction
+
+    assert _params(pymooProblem._evaluate)[:3] == ["self", "x", "out"], (
+        "pymooProblem._evaluate changed its signature"
+    )
+    for name in ("_run_model", "_handle_callback_exception", "_update_desvar_values"):
+        assert hasattr(pymooProblem, name), f"pymooProblem.{name} is gone"
+    src = inspect.getsource(pymooProblem.__init__)
+    for attr in ("x_info", "obj_info", "ieq_con_info", "eq_con_info"):
+        assert f"self.{attr}" in src, f"pymooProblem no longer keeps {attr}"
+    # pymoo calls the problem's _evaluate through the instance (where the plan sits)
+    assert "self.problem._evaluate(x, out" in inspect.getsource(ElementwiseEvaluationFunction)
+    for name in ("_objs", "_cons", "_remote_objs", "_remote_cons", "_dist_driver_vars"):
+        assert name in inspect.getsource(Driver), f"Driver.{name} is gone"
+    from openmdao.vectors.optimizer_vector import OptimizerVector
+
+    src = inspect.getsource(OptimizerVector.update_from_model)
+    assert "self._driver_scaling = False" in src, "update_from_model no longer clears the flag"

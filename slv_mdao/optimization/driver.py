@@ -47,6 +47,7 @@ from slv_mdao.adapter import (
     FlatAutoscaler,
     GuardedDriverBase,
     clear_solver_print_stack,
+    install_pymoo_evaluation,
     population_comm,
     problem_of,
     recorders_of,
@@ -304,18 +305,25 @@ class RobustPymooDriver(GuardedDriverBase):
             self._eval_meta = {"success": 0, "msg": traceback.format_exc(limit=6)}
             clear_solver_print_stack(problem_of(self).model)
             return
-        # pymoo reads exactly these two dicts next: compute them once, check, and serve them
-        objs = super().get_objective_values()
-        cons = super().get_constraint_values()
-        self._response_cache = {"obj": objs, "con": cons}
-        vals = np.concatenate([np.ravel(v) for v in (*objs.values(), *cons.values())])
+        # pymoo reads the responses next: read them once, check, and serve them
+        vals = self.read_responses()
+        if vals is None:  # a response the plan does not read: the stock methods
+            objs = super().get_objective_values()
+            cons = super().get_constraint_values()
+            self._response_cache = {"obj": objs, "con": cons}
+            vals = np.concatenate([np.ravel(v) for v in (*objs.values(), *cons.values())])
+        else:
+            self._response_cache = {"flat": vals}
         if not np.isfinite(vals).all():
             self._failure(k, "non_finite")
             self._eval_meta = {"success": 0, "msg": NON_FINITE_MSG}
             return
         # iter_count is 0 during the initial evaluation only (pymooDriver.run)
         if self._tracking and self.iter_count > 0:
-            self._track(objs, cons, vals)
+            if "flat" in self._response_cache:
+                self._track_flat(vals)
+            else:
+                self._track(objs, cons, vals)
 
     def _replay_evaluation(self, k: int) -> None:
         """Serve recorded case ``k``: its responses, success flag and message.
@@ -359,6 +367,46 @@ class RobustPymooDriver(GuardedDriverBase):
         if self._tracking and self.iter_count > 0:
             self._track(objs, cons)
 
+    def _track_flat(self, vals: np.ndarray) -> None:
+        """:meth:`_track` from the flat responses (objectives, then constraints)."""
+        plan = self.response_plan
+        n = plan.n_objectives
+        if n == 1 and vals.size == 1 + len(plan.slices[1]):
+            obj, g_arr = float(vals[0]), vals[1:]
+            key = ranking_key(obj, g_arr)
+            if self.incumbent is None or key < self._incumbent_key:
+                g = dict(zip(plan.slices[1], g_arr.tolist(), strict=True))
+                self._keep_incumbent(key, obj, g)
+            return
+        objs, cons = plan.split(vals)
+        self._track(objs, cons)
+
+    def _keep_incumbent(self, key: tuple, obj: float, g: dict) -> None:
+        self._incumbent_key = key
+        prob = problem_of(self)
+        # model values in model units: set back with prob.set_val, they reproduce the
+        # evaluation bit for bit (no unit or scaling round trip)
+        design = {k: copy.deepcopy(prob.get_val(k)) for k in self._desvar_names}
+        self.incumbent = {
+            "iteration": int(self.iter_count),
+            "objective": obj,
+            "constraints": g,
+            "design": design,
+        }
+
+    def flat_responses(self) -> np.ndarray | None:
+        """The responses of the current evaluation, flat, unless it failed."""
+        if self.last_evaluation_failed:
+            return None
+        return self._response_cache.get("flat")
+
+    def _cached_responses(self) -> dict:
+        """The current evaluation's response dicts (built from the flat values once)."""
+        cache = self._response_cache
+        if "flat" in cache and "obj" not in cache:
+            cache["obj"], cache["con"] = self.response_plan.split(cache["flat"])
+        return cache
+
     def _track(self, objs: dict, cons: dict, vals: np.ndarray | None = None) -> None:
         """Keep the evaluation if it beats the incumbent (ties keep the earlier one).
 
@@ -371,20 +419,8 @@ class RobustPymooDriver(GuardedDriverBase):
             obj = float(np.sum([np.sum(v) for v in objs.values()]))
             g_arr = np.array([np.ravel(v)[0] for v in cons.values()], dtype=float)
         key = ranking_key(obj, g_arr)
-        inc = self.incumbent
-        if inc is None or key < self._incumbent_key:
-            g = dict(zip(cons, g_arr.tolist(), strict=True))
-            self._incumbent_key = key
-            prob = problem_of(self)
-            # model values in model units: set back with prob.set_val, they reproduce the
-            # evaluation bit for bit (no unit or scaling round trip)
-            design = {k: copy.deepcopy(prob.get_val(k)) for k in self._desvar_names}
-            self.incumbent = {
-                "iteration": int(self.iter_count),
-                "objective": obj,
-                "constraints": g,
-                "design": design,
-            }
+        if self.incumbent is None or key < self._incumbent_key:
+            self._keep_incumbent(key, obj, dict(zip(cons, g_arr.tolist(), strict=True)))
 
     def record_iteration(self) -> None:
         """Record the current case; stop at once if the recorder fails or a stop was asked.
@@ -418,7 +454,7 @@ class RobustPymooDriver(GuardedDriverBase):
 
     def get_objective_values(self, driver_scaling=True):
         """Objective values; the failure penalty after a failed evaluation."""
-        cached = self._response_cache.get("obj") if driver_scaling else None
+        cached = self._cached_responses().get("obj") if driver_scaling else None
         vals = (
             cached
             if cached is not None
@@ -434,7 +470,7 @@ class RobustPymooDriver(GuardedDriverBase):
     def get_constraint_values(self, ctype="all", lintype="all", driver_scaling=True, viol=False):
         """Constraint values; after a failed evaluation, beyond every bound by the penalty."""
         default = ctype == "all" and lintype == "all" and driver_scaling and not viol
-        cached = self._response_cache.get("con") if default else None
+        cached = self._cached_responses().get("con") if default else None
         vals = (
             cached
             if cached is not None
@@ -476,6 +512,10 @@ class PopulationEvaluator(BatchEvaluatorBase):
     def __init__(self, driver: RobustPymooDriver) -> None:
         super().__init__()
         self.driver = driver
+
+    def prepare(self, problem) -> None:
+        """Give pymooDriver's problem the planned evaluation (once)."""
+        install_pymoo_evaluation(problem, self.driver)
 
     def evaluate_batch(self, n: int, run) -> None:
         """Number the batch's evaluations globally; agree on a stop after it (MPI)."""

@@ -614,6 +614,67 @@ def _check_choice(name: str, value: str, choices: Mapping[str, int]) -> int:
     return choices[value]
 
 
+def _scalar(value: Any) -> float:
+    """A scalar input as a Python float: a number, or the first entry of an array."""
+    item = getattr(value, "item", None)
+    if item is not None and getattr(value, "size", 0) == 1:
+        return float(item())  # an ndarray view of one entry: no array round trip
+    if isinstance(value, (int, float)):
+        return float(value)
+    return float(np.asarray(value).ravel()[0])
+
+
+#: The option-only arguments of the kernel, built once per distinct set of options.
+_OPTION_ARGUMENTS: dict[tuple, tuple] = {}
+
+
+def _option_arguments(
+    mach: Sequence[float],
+    alpha_deg: Sequence[float],
+    atmosphere: str,
+    gravity: str,
+    aerodynamics: bool,
+    kick_steering: str,
+    fairing_jettison: str,
+    steps: Sequence[int],
+) -> tuple:
+    """(Mach grid, alpha grid in rad, model codes, steps): what depends on options only."""
+    key = (
+        tuple(np.ravel(mach).tolist()),
+        tuple(np.ravel(alpha_deg).tolist()),
+        atmosphere,
+        gravity,
+        bool(aerodynamics),
+        kick_steering,
+        fairing_jettison,
+        tuple(np.ravel(steps).tolist()),
+    )
+    known = _OPTION_ARGUMENTS.get(key)
+    if known is not None:
+        return known
+    steps_arr = np.asarray(steps, dtype=np.int64)
+    if steps_arr.shape != (7,):
+        raise ValueError("steps must hold 7 integers (one per phase)")
+    mach_grid = np.ascontiguousarray(mach, dtype=float)
+    alpha_grid = np.radians(np.ascontiguousarray(alpha_deg, dtype=float))
+    for arr in (mach_grid, alpha_grid, steps_arr):
+        arr.flags.writeable = False  # shared by every call with these options
+    known = (
+        mach_grid,
+        alpha_grid,
+        _check_choice("atmosphere", atmosphere, MODEL_CODES),
+        _check_choice("gravity", gravity, GRAVITY_CODES),
+        bool(aerodynamics),
+        _check_choice("kick_steering", kick_steering, KICK_CODES),
+        _check_choice("fairing_jettison", fairing_jettison, FAIRING_CODES),
+        steps_arr,
+    )
+    if len(_OPTION_ARGUMENTS) > 64:  # a study of many grids: keep the cache small
+        _OPTION_ARGUMENTS.clear()
+    _OPTION_ARGUMENTS[key] = known
+    return known
+
+
 def kernel_arguments(
     inputs: Mapping[str, Any],
     mach: Sequence[float],
@@ -631,18 +692,17 @@ def kernel_arguments(
     (:func:`slv_mdao.trajectory.kernel3d.simulate3d`), whose compiled kernel takes the same
     leading arguments. Parameters as :func:`simulate`.
     """
-    val = {k: float(np.asarray(inputs.get(k, d[0])).ravel()[0]) for k, d in SCALAR_INPUTS.items()}
-    mach_grid = np.ascontiguousarray(mach, dtype=float)
-    alpha_grid = np.radians(np.ascontiguousarray(alpha_deg, dtype=float))
+    get = inputs.get
+    val = {k: _scalar(get(k, d[0])) for k, d in SCALAR_INPUTS.items()}
+    mach_grid, alpha_grid, atm, grav, aero, kick, fairing, steps_arr = _option_arguments(
+        mach, alpha_deg, atmosphere, gravity, aerodynamics, kick_steering, fairing_jettison, steps
+    )
     nm, na = mach_grid.size, alpha_grid.size
     cd = np.ascontiguousarray(np.asarray(inputs["CD"], dtype=float).reshape(3, 2, nm, na))
     cl = np.ascontiguousarray(np.asarray(inputs["CL"], dtype=float).reshape(3, nm, na))
     sref = np.ascontiguousarray(np.asarray(inputs["reference_area"], dtype=float).reshape(3))
 
-    def stage(field: str) -> np.ndarray:
-        return np.array([val[f"stage{i}_{field}"] for i in (1, 2, 3)])
-
-    gross, prop, thrust, burn = _dispersed_stages(val, stage)
+    gross, prop, thrust, burn = _dispersed_stages(val)
     if val["drag_coefficient_factor"] != 1.0:
         cd = cd * val["drag_coefficient_factor"]
     if val["lift_slope_factor"] != 1.0:
@@ -652,15 +712,12 @@ def kernel_arguments(
         # area times f (the dynamic-pressure output is scaled back by dispersed_outputs)
         sref = sref * val["density_factor"]
 
-    steps_arr = np.asarray(steps, dtype=np.int64)
-    if steps_arr.shape != (7,):
-        raise ValueError("steps must hold 7 integers (one per phase)")
     return (
         gross,
         prop,
         thrust,
         burn,
-        stage("exit_area"),
+        np.array([val["stage1_exit_area"], val["stage2_exit_area"], val["stage3_exit_area"]]),
         val["upper_mass"],
         val["fairing_mass"],
         val["vertical_time"] + val["vertical_time_offset"],
@@ -674,35 +731,34 @@ def kernel_arguments(
         cd,
         cl,
         sref,
-        _check_choice("atmosphere", atmosphere, MODEL_CODES),
-        _check_choice("gravity", gravity, GRAVITY_CODES),
-        bool(aerodynamics),
-        _check_choice("kick_steering", kick_steering, KICK_CODES),
-        _check_choice("fairing_jettison", fairing_jettison, FAIRING_CODES),
+        atm,
+        grav,
+        aero,
+        kick,
+        fairing,
         steps_arr,
     )
 
 
-def _dispersed_stages(val: Mapping[str, float], stage) -> tuple[np.ndarray, ...]:
+def _dispersed_stages(val: Mapping[str, float]) -> tuple[np.ndarray, ...]:
     """Flown gross and propellant masses, thrust and burn time of the three stages.
 
     The dispersion factors of :mod:`slv_mdao.data.dispersions`: thrust ``T f_isp f_T``,
     burn time ``t_b f_tb / f_T``, propellant ``m_p f_mp``, gross mass
     ``m_g + (f_i - 1)(m_g - m_p) + (f_mp - 1) m_p``; all factors 1 give the nominal
-    numbers bit for bit.
+    numbers bit for bit. Evaluated in Python floats (the same IEEE operations as numpy's),
+    each result an array of the three stages.
     """
-    gross = stage("gross_mass")
-    prop = stage("propellant_mass")
-    f_isp = stage("isp_factor")
-    f_t = stage("thrust_factor")
-    f_tb = stage("burn_time_factor")
-    f_i = stage("inert_mass_factor")
-    f_mp = stage("propellant_mass_factor")
-    thrust = stage("thrust") * f_isp * f_t
-    burn = stage("burn_time") * f_tb / f_t
-    gross = gross + (f_i - 1.0) * (gross - prop) + (f_mp - 1.0) * prop
-    prop = prop * f_mp
-    return gross, prop, thrust, burn
+    gross, prop, thrust, burn = [], [], [], []
+    for i in (1, 2, 3):
+        s = f"stage{i}_"
+        m_g, m_p = val[s + "gross_mass"], val[s + "propellant_mass"]
+        f_t, f_mp = val[s + "thrust_factor"], val[s + "propellant_mass_factor"]
+        thrust.append(val[s + "thrust"] * val[s + "isp_factor"] * f_t)
+        burn.append(val[s + "burn_time"] * val[s + "burn_time_factor"] / f_t)
+        gross.append(m_g + (val[s + "inert_mass_factor"] - 1.0) * (m_g - m_p) + (f_mp - 1.0) * m_p)
+        prop.append(m_p * f_mp)
+    return np.array(gross), np.array(prop), np.array(thrust), np.array(burn)
 
 
 def dispersed_outputs(outputs: dict[str, float], inputs: Mapping[str, Any]) -> dict[str, float]:
@@ -712,7 +768,7 @@ def dispersed_outputs(outputs: dict[str, float], inputs: Mapping[str, Any]) -> d
     (:func:`kernel_arguments`), which gives the forces exactly; the largest dynamic
     pressure is then ``f`` times the kernel's (``f`` is constant over the flight).
     """
-    f = float(np.asarray(inputs.get("density_factor", 1.0)).ravel()[0])
+    f = _scalar(inputs.get("density_factor", 1.0))
     if f != 1.0:
         outputs["max_dynamic_pressure"] *= f
     return outputs
@@ -775,9 +831,7 @@ def simulate(
         ),
         bool(record),
     )
-    outputs = dispersed_outputs(
-        {name: float(out[i]) for i, name in enumerate(OUTPUT_NAMES)}, inputs
-    )
+    outputs = dispersed_outputs(dict(zip(OUTPUT_NAMES, out.tolist(), strict=True)), inputs)
     series = None
     if record:
         series = {name: ts[:, j].copy() for j, name in enumerate(TIMESERIES_NAMES)}

@@ -783,9 +783,7 @@ def simulate3d(
         if in_plane
         else np.zeros(3),
     )
-    outputs = dispersed_outputs(
-        {name: float(out[i]) for i, name in enumerate(OUTPUT_NAMES_3D)}, inputs
-    )
+    outputs = dispersed_outputs(dict(zip(OUTPUT_NAMES_3D, out.tolist(), strict=True)), inputs)
     series = None
     if record:
         series = {name: ts[:, j].copy() for j, name in enumerate(TIMESERIES_NAMES_3D)}
