@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import openmdao.api as om
 
+from slv_mdao.adapter import PlannedTransfersGroup
 from slv_mdao.case import Case
 from slv_mdao.constraints.constraints_comp import ConstraintsComp
 from slv_mdao.mass.motor_structure_comp import MotorStructureComp
@@ -55,7 +56,7 @@ _CATALOG_LINKS = {
 }
 
 
-class LaunchVehicleMDF(om.Group):
+class LaunchVehicleMDF(PlannedTransfersGroup):
     """Three-stage solid launcher: design variables to objective and constraints.
 
     Options

@@ -657,8 +657,8 @@ def _option_arguments(
         raise ValueError("steps must hold 7 integers (one per phase)")
     mach_grid = np.ascontiguousarray(mach, dtype=float)
     alpha_grid = np.radians(np.ascontiguousarray(alpha_deg, dtype=float))
-    for arr in (mach_grid, alpha_grid, steps_arr):
-        arr.flags.writeable = False  # shared by every call with these options
+    # shared by every call with these options (the kernels only read them); writeable, as
+    # before, so that the compiled kernels keep their one signature
     known = (
         mach_grid,
         alpha_grid,
