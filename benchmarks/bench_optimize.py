@@ -7,7 +7,9 @@ One run prints, side by side:
    plus OpenMDAO's group/transfer overhead), the recording (driver ``record_iteration``
    with the ``RunRecorder`` write), the driver's desvar/response handling and pymoo;
 2. the GA-loop time per evaluation, recording on and off: the median over generations of
-   (generation wall time / its evaluations), without instrumentation; wall and CPU time;
+   (generation wall time / its evaluations), without instrumentation, then the median of
+   ``--repeats`` runs of each (alternating; the host's speed drifts by tens of per cent
+   within minutes, so one run says little); wall and CPU time;
 3. unless ``--quick``: the paper-size run (PairNichingGA 100 x 200, seed 1) through the
    CLI, serially and under ``mpiexec -n 2`` (when ``mpi4py`` and ``petsc4py`` import and
    ``mpiexec`` is on PATH; otherwise the reason it is skipped), side by side: the whole
@@ -20,7 +22,8 @@ One run prints, side by side:
 The machine is shared: CPU times (``time.process_time``) are printed next to wall times,
 since they do not count the time other jobs take the core.
 
-Usage: ``python benchmarks/bench_optimize.py [--quick] [--loop-pop 50] [--loop-gen 40]``
+Usage:
+``python benchmarks/bench_optimize.py [--quick] [--loop-pop 50] [--loop-gen 40] [--repeats 5]``
 """
 
 from __future__ import annotations
@@ -218,6 +221,9 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="skip the paper-size and MPI runs")
     ap.add_argument("--loop-pop", type=int, default=50, help="population of the loop runs")
     ap.add_argument("--loop-gen", type=int, default=40, help="generations of the loop runs")
+    ap.add_argument(
+        "--repeats", type=int, default=5, help="GA-loop runs of each kind (median reported)"
+    )
     a = ap.parse_args()
     from slv_mdao.case import load_case
 
@@ -248,13 +254,26 @@ def main() -> None:
         print(f"  driver + pymoo (the rest)       : {rest:7.3f}")
         print(f"  whole loop                      : {parts['whole loop']:7.3f}")
 
-        loop = {}
-        for label, record in (("recording on", True), ("recording off", False)):
-            clk, _ = ga_run(case, a.loop_pop, a.loop_gen, record, tmp / f"{record}.sqlite")
-            loop[label] = clk.per_evaluation_ms()
-        print("\n2. GA loop per evaluation (median over generations; no instrumentation)")
-        for label, (wall, cpu, mean) in loop.items():
-            print(f"  {label:<31} : {wall:7.3f} ms wall, {cpu:.3f} ms CPU (mean {mean:.3f} wall)")
+        runs: dict[str, list[tuple[float, float, float]]] = {
+            "recording on": [],
+            "recording off": [],
+        }
+        for k in range(a.repeats):  # alternating, so that a slow spell of the host hits both
+            for label, record in (("recording on", True), ("recording off", False)):
+                out = tmp / f"{record}-{k}.sqlite"
+                clk, _ = ga_run(case, a.loop_pop, a.loop_gen, record, out)
+                runs[label].append(clk.per_evaluation_ms())
+        loop = {
+            label: tuple(statistics.median(r[i] for r in rs) for i in range(3))
+            for label, rs in runs.items()
+        }
+        print(
+            f"\n2. GA loop per evaluation (median over generations, then the median of "
+            f"{a.repeats} runs; no instrumentation)"
+        )
+        for label, (wall, cpu, _mean) in loop.items():
+            spread = ", ".join(f"{r[0]:.3f}" for r in runs[label])
+            print(f"  {label:<31} : {wall:7.3f} ms wall, {cpu:.3f} ms CPU (runs: {spread})")
         on_wall, on_cpu, _ = loop["recording on"]
         print(
             f"  recording costs                 : {on_wall - loop['recording off'][0]:7.3f} ms "

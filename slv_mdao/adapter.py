@@ -37,6 +37,7 @@ the ``_auto_ivc.`` source prefix       :func:`is_automatic_ivc_output`
 ``Driver._get_voi_val`` (responses)    ``GuardedDriverBase.read_responses``
 ``pymooProblem._evaluate``             :func:`install_pymoo_evaluation`
 ``Group._setup_transfers`` (transfers) :class:`PlannedTransfersGroup`
+``ExplicitComponent._solve_nonlinear`` :class:`LeanExplicitComponent`
 =====================================  ==========================================
 """
 
@@ -748,6 +749,66 @@ class PlannedTransfersGroup(om.Group):
         # Group._setup_transfers: build the transfers, then prepare them.
         super()._setup_transfers()
         plan_transfers(self)
+
+
+class LeanExplicitComponent(om.ExplicitComponent):
+    """``om.ExplicitComponent`` whose ``compute`` runs without the per-call contexts.
+
+    ``ExplicitComponent._solve_nonlinear`` (3.45) wraps every ``compute`` in three context
+    managers: ``Recording`` (push the iteration coordinate; at exit record the component's
+    own case if it has a recorder, and count the iteration), ``_unscaled_context`` (only
+    acts with output or residual scaling) and ``_call_user_function`` (inputs read-only, an
+    error message prefixed with the component's name). Together about 5 microseconds a
+    component, a twelfth of an evaluation of the paper's model. For a component without a
+    recorder of its own, without scaling and without ``run_root_only``, this override does
+    the same directly: residuals zeroed, the vectors protected as there, the same error
+    prefix, and the iteration counted (also after an exception, as the context's exit
+    does). Anything else takes the stock path. ``tests/test_adapter.py`` checks the stock
+    method's source for these three contexts, and compares outputs, counts, errors and
+    recorded cases with the stock path.
+
+    Private OpenMDAO state used: ``System._rec_mgr`` (its recorders),
+    ``_has_output_scaling``, ``_has_resid_scaling``, ``_inputs``, ``_outputs``,
+    ``_residuals`` (and their ``read_only`` flag), ``_discrete_inputs``,
+    ``_discrete_outputs``, ``iter_count_without_approx``, ``under_approx``, and the
+    problem's recording stack ``_problem_meta['recording_iter']._norec_refcount`` (an
+    iteration is counted only where the stock context would record it).
+    """
+
+    def _solve_nonlinear(self):
+        # ExplicitComponent._solve_nonlinear: see the class docstring
+        if (
+            self._rec_mgr._recorders
+            or self._has_output_scaling
+            or self._has_resid_scaling
+            or self.options["run_root_only"]
+        ):
+            return super()._solve_nonlinear()
+        inputs, outputs, residuals = self._inputs, self._outputs, self._residuals
+        try:
+            residuals.set_val(0.0)
+            inputs.read_only = True
+            outputs.read_only = False
+            residuals.read_only = False
+            try:
+                if self._discrete_inputs or self._discrete_outputs:
+                    self.compute(inputs, outputs, self._discrete_inputs, self._discrete_outputs)
+                else:
+                    self.compute(inputs, outputs)
+            except Exception as err:  # the prefix of System._call_user_function
+                if not str(err).startswith(self.msginfo):
+                    msg = err.args[0] if err.args else ""
+                    err.args = (f"{self.msginfo}: Error calling compute(), " + msg,) + err.args[1:]
+                raise
+            finally:
+                inputs.read_only = False
+                outputs.read_only = False
+                residuals.read_only = False
+        finally:  # Recording.__exit__ -> System.record_iteration: count the iteration
+            if self._problem_meta["recording_iter"]._norec_refcount == 0:
+                self.iter_count += 1
+                if not self.under_approx:
+                    self.iter_count_without_approx += 1
 
 
 def recorders_of(driver: om.Driver) -> list:

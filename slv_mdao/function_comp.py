@@ -12,9 +12,8 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 
 import numpy as np
-import openmdao.api as om
 
-from slv_mdao.adapter import variable_views
+from slv_mdao.adapter import LeanExplicitComponent, variable_views
 
 
 def check_partials_options(default) -> dict:
@@ -37,7 +36,7 @@ def check_partials_options(default) -> dict:
     }
 
 
-class CheckedComponent(om.ExplicitComponent):
+class CheckedComponent(LeanExplicitComponent):
     """``om.ExplicitComponent`` whose inputs carry their ``check_partials`` settings.
 
     ``add_input`` also calls ``set_check_partial_options`` with

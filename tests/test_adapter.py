@@ -813,3 +813,71 @@ def test_planned_transfers_move_what_the_stock_transfers_move(paper_case):
             a = planned.model._vectors[kind]["nonlinear"].asarray()
             b = stock.model._vectors[kind]["nonlinear"].asarray()
             assert np.array_equal(a, b), kind
+
+
+def test_lean_component_runs_compute_as_the_stock_contexts_do(tmp_path):
+    """LeanExplicitComponent against om.ExplicitComponent: the same outputs, iteration
+    counts, read-only inputs, error prefix and, with a recorder on it, recorded cases."""
+    from openmdao.core.explicitcomponent import ExplicitComponent
+
+    src = inspect.getsource(ExplicitComponent._solve_nonlinear)
+    for piece in (
+        "with Recording(self.pathname + '._solve_nonlinear', self.iter_count, self):",
+        "self._residuals.set_val(0.0)",
+        "with self._unscaled_context(outputs=[self._outputs]):",
+        "self._compute_wrapper()",
+    ):
+        assert piece in src, f"ExplicitComponent._solve_nonlinear changed: {piece}"
+    assert "with self._call_user_function('compute'):" in inspect.getsource(
+        ExplicitComponent._compute_wrapper
+    )
+    assert 'f"{self.msginfo}: Error calling {fname}(), "' in inspect.getsource(
+        System._call_user_function
+    )
+
+    def make(base, mode, record=False):
+        class Comp(base):
+            def setup(self):
+                self.add_input("x", 1.0)
+                self.add_output("y", 0.0)
+
+            def compute(self, inputs, outputs):
+                if mode == "write_input":
+                    inputs["x"] = 3.0
+                if mode == "raise" and inputs["x"] > 2.0:
+                    raise ValueError("x above 2")
+                outputs["y"] = 2.0 * inputs["x"] ** 2
+
+        p = om.Problem(reports=False)
+        p.model.add_subsystem("c", Comp(), promotes=["*"])
+        if record:
+            p.model.c.add_recorder(om.SqliteRecorder(str(tmp_path / f"{base.__name__}.sql")))
+        p.setup()
+        return p
+
+    for mode in ("plain", "write_input", "raise"):
+        results = []
+        for base in (adapter.LeanExplicitComponent, om.ExplicitComponent):
+            p = make(base, mode)
+            seen = []
+            for x in (1.0, 1.5, 2.5):
+                p.set_val("x", x)
+                try:
+                    p.run_model()
+                    seen.append(float(p.get_val("y")[0]))
+                except Exception as exc:  # noqa: BLE001 - compared between the two
+                    seen.append((type(exc).__name__, str(exc)))
+            c = p.model.c
+            results.append((seen, c.iter_count, c.iter_count_without_approx))
+        assert results[0] == results[1], (mode, results)
+    recorded = []
+    for base in (adapter.LeanExplicitComponent, om.ExplicitComponent):  # a recorder on it
+        p = make(base, "plain", record=True)
+        for x in (1.0, 2.0):
+            p.set_val("x", x)
+            p.run_model()
+        p.cleanup()
+        reader = om.CaseReader(str(tmp_path / f"{base.__name__}.sql"))
+        cases = reader.list_cases("root.c", out_stream=None)
+        recorded.append([reader.get_case(c).outputs["y"].tolist() for c in cases])
+    assert recorded[0] == recorded[1] and len(recorded[0]) >= 2

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-import openmdao.api as om
 
-from slv_mdao.adapter import exclude_from_check_partials
+from slv_mdao.adapter import LeanExplicitComponent, exclude_from_check_partials
 from slv_mdao.aerodynamics.body_buildup import launcher_aero_tables
 from slv_mdao.aerodynamics.buildup_kernel import PARAMETERS, aero_tables, grid_terms
 from slv_mdao.aerodynamics.grids import CONFIGURATIONS, DEFAULT_ALPHA_DEG, DEFAULT_MACH
@@ -16,7 +15,7 @@ _N_CONFIG = len(CONFIGURATIONS)
 _ANGLE = PARAMETERS.index("transition_half_angle")
 
 
-class AeroTablesComp(om.ExplicitComponent):
+class AeroTablesComp(LeanExplicitComponent):
     """Semi-empirical CD/CL tables of a slender three-stage launcher (replaces Missile DATCOM).
 
     A component build-up (skin friction with compressibility and roughness, ogive-nose and

@@ -8,10 +8,10 @@ as ``user_objective``, promoting its inputs by the model's quantity names.
 
 from __future__ import annotations
 
-import openmdao.api as om
+from slv_mdao.adapter import LeanExplicitComponent
 
 
-class GrossMassPerPayloadComp(om.ExplicitComponent):
+class GrossMassPerPayloadComp(LeanExplicitComponent):
     """objective = m_LV / m_PAY (kg of launcher per kg of payload). Partials analytic."""
 
     def setup(self) -> None:

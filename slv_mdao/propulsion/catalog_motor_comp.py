@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import openmdao.api as om
-
-from slv_mdao.adapter import variable_views
+from slv_mdao.adapter import LeanExplicitComponent, variable_views
 
 #: Catalog attributes exposed as outputs: name -> (attribute, units, description).
 MOTOR_OUTPUTS = {
@@ -23,7 +21,7 @@ MOTOR_OUTPUTS = {
 }
 
 
-class CatalogMotorComp(om.ExplicitComponent):
+class CatalogMotorComp(LeanExplicitComponent):
     """The data of one catalog motor, picked by an integer index into an ordered candidate list.
 
     The index is a discrete input (``motor_index``, 0-based); the outputs are the selected

@@ -14,9 +14,8 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import openmdao.api as om
 
-from slv_mdao.adapter import exclude_from_check_partials, variable_views
+from slv_mdao.adapter import LeanExplicitComponent, exclude_from_check_partials, variable_views
 from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
 from slv_mdao.trajectory.atmosphere import MODEL_CODES
 from slv_mdao.trajectory.kernel import (
@@ -141,7 +140,7 @@ def declare_flight_options(options) -> None:
     options.declare("j2", default=False, types=bool, desc="J2 gravity term (3-D flight)")
 
 
-class TrajectoryComp(om.ExplicitComponent):
+class TrajectoryComp(LeanExplicitComponent):
     """Ascent trajectory of the three-stage solid launcher (paper Eqs. 17-26).
 
     2-D point mass over a spherical non-rotating Earth, seven phases (vertical rise,
