@@ -10,6 +10,8 @@ One run prints, side by side:
    (generation wall time / its evaluations), without instrumentation, then the median of
    ``--repeats`` runs of each (alternating; the host's speed drifts by tens of per cent
    within minutes, so one run says little); wall and CPU time;
+   with ``--against REV``, also the GA loop of this code and of commit ``REV`` side by
+   side (alternating fresh processes, medians and their ratio);
 3. unless ``--quick``: the paper-size run (PairNichingGA 100 x 200, seed 1) through the
    CLI, serially and under ``mpiexec -n 2`` (when ``mpi4py`` and ``petsc4py`` import and
    ``mpiexec`` is on PATH; otherwise the reason it is skipped), side by side: the whole
@@ -23,7 +25,8 @@ The machine is shared: CPU times (``time.process_time``) are printed next to wal
 since they do not count the time other jobs take the core.
 
 Usage:
-``python benchmarks/bench_optimize.py [--quick] [--loop-pop 50] [--loop-gen 40] [--repeats 5]``
+``python benchmarks/bench_optimize.py [--quick] [--loop-pop 50] [--loop-gen 40] [--repeats 5]
+[--against REV]``
 """
 
 from __future__ import annotations
@@ -142,6 +145,64 @@ def parts_of_an_evaluation(case, pop, gen, tmp: Path) -> dict[str, float]:
     return parts
 
 
+#: Run in a fresh process with a code tree on ``sys.path``: one GA loop, recording on;
+#: prints the (median wall, median CPU, mean wall) ms per evaluation as JSON.
+_LOOP_SCRIPT = """
+import json, sys, tempfile
+from pathlib import Path
+tree, pop, gen = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+sys.path[:0] = [tree, tree + "/benchmarks"]
+import bench_optimize as b
+from slv_mdao.case import load_case
+case = load_case(b.CASE)
+with tempfile.TemporaryDirectory() as d:
+    b.ga_run(case, 10, 2, True, Path(d) / "warm.sqlite")
+    clk, _ = b.ga_run(case, pop, gen, True, Path(d) / "run.sqlite")
+print(json.dumps(clk.per_evaluation_ms()))
+"""
+
+
+def loop_in_process(tree: Path, pop: int, gen: int) -> tuple[float, float, float]:
+    """One GA loop of the code in ``tree`` (recording on), in its own process."""
+    import json
+
+    env = {**os.environ, "OPENMDAO_REPORTS": "0", "PYTHONPATH": str(tree)}
+    cmd = [sys.executable, "-c", _LOOP_SCRIPT, str(tree), str(pop), str(gen)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{tree}: {(proc.stderr.strip().splitlines() or ['-'])[-1]}")
+    return tuple(json.loads(proc.stdout.strip().splitlines()[-1]))
+
+
+def against(rev: str, tmp: Path, pop: int, gen: int, repeats: int) -> None:
+    """Section 2b: this code against the commit ``rev``, alternating fresh processes.
+
+    The host's speed drifts by tens of per cent within minutes; alternating runs of the two
+    code versions, each in a fresh process, put both under the same drift, and the ratio of
+    their medians is the change. ``rev``'s tree is exported with ``git archive``; it must
+    have ``benchmarks/bench_optimize.ga_run`` (every commit since the benchmark has it).
+    """
+    tree = tmp / f"rev-{rev}"
+    tree.mkdir()
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", rev], capture_output=True, check=True
+    ).stdout
+    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+    trees = {"this code": ROOT, rev: tree}
+    runs: dict[str, list[float]] = {label: [] for label in trees}
+    for _ in range(repeats):
+        for label, path in trees.items():
+            runs[label].append(loop_in_process(path, pop, gen)[1])
+    print(
+        f"\n2b. against {rev} (GA loop, recording on, CPU ms per evaluation, {repeats} "
+        "alternating runs each, fresh processes)"
+    )
+    med = {label: statistics.median(r) for label, r in runs.items()}
+    for label, r in runs.items():
+        print(f"  {label:<31} : {med[label]:7.3f} (runs: {', '.join(f'{x:.3f}' for x in r)})")
+    print(f"  this code / {rev:<19} : {med['this code'] / med[rev]:7.3f}")
+
+
 def mpi_missing() -> str | None:
     """Why the MPI leg cannot run here, or None."""
     missing = []
@@ -224,6 +285,9 @@ def main() -> None:
     ap.add_argument(
         "--repeats", type=int, default=5, help="GA-loop runs of each kind (median reported)"
     )
+    ap.add_argument(
+        "--against", metavar="REV", help="also time the GA loop of commit REV, alternating"
+    )
     a = ap.parse_args()
     from slv_mdao.case import load_case
 
@@ -284,6 +348,8 @@ def main() -> None:
             f"wall, {on_cpu / TARGET_MS:.2f} CPU"
         )
 
+        if a.against:
+            against(a.against, tmp, a.loop_pop, a.loop_gen, a.repeats)
         if a.quick:
             print("\n3. paper-size runs, serial and on 2 ranks: skipped (--quick)")
         else:

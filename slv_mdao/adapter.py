@@ -145,10 +145,22 @@ class VariableViews:
     evaluation); see :func:`variable_views`.
     """
 
-    __slots__ = ("_views",)
+    __slots__ = ("_views", "array", "scalar_names")
 
-    def __init__(self, views: dict[str, np.ndarray]) -> None:
+    def __init__(self, views: dict[str, np.ndarray], array: np.ndarray | None = None) -> None:
         self._views = views
+        #: the vector's data array (``asarray()``) the views are taken from
+        self.array = array
+        #: the names in the array's order when every variable is one (1,)-shaped entry and
+        #: together they fill the array (``array[i]`` is variable ``scalar_names[i]``), else
+        #: None: then a component may read or write all its variables in one operation
+        self.scalar_names = (
+            tuple(views)
+            if array is not None
+            and len(views) == array.size
+            and all(v.shape == (1,) for v in views.values())
+            else None
+        )
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self._views[name]
@@ -192,7 +204,7 @@ def variable_views(component: om.ExplicitComponent, vector: Any) -> VariableView
         if not np.shares_memory(view, arr):  # a reshape that copied would lose every write
             raise TypeError(f"{component.msginfo}: {abs_name!r} has no view into its vector")
         views[abs_name[plen:]] = view
-    out = VariableViews(views)
+    out = VariableViews(views, arr)
     cache[key] = (vector, out)
     return out
 

@@ -105,6 +105,8 @@ class FunctionComp(CheckedComponent):
 
     def setup(self) -> None:
         """Declare the inputs, outputs and partials."""
+        self._input_order = tuple(self.INPUTS)
+        self._output_order = tuple(self.OUTPUTS)
         for name, (val, units, desc) in self.INPUTS.items():
             self.add_input(name, val=val, units=units, desc=desc)
         for name, (units, desc) in self.OUTPUTS.items():
@@ -127,6 +129,8 @@ class FunctionComp(CheckedComponent):
         (float, or complex under complex step).
         """
         views = variable_views(self, inputs)
+        if getattr(views, "scalar_names", None) == self._input_order:
+            return list(views.array)  # every input a scalar, in the function's order
         args = map(views.__getitem__, self.INPUTS)
         return [v[0] if getattr(v, "shape", None) == (1,) else v for v in args]
 
@@ -134,6 +138,10 @@ class FunctionComp(CheckedComponent):
         """Compute the outputs from the inputs."""
         res = self.function(*self._arguments(inputs))
         outputs = variable_views(self, outputs)
+        order = self._output_order
+        if getattr(outputs, "scalar_names", None) == order:
+            outputs.array[:] = [res[name] for name in order]  # one write, every output scalar
+            return
         for name in self.OUTPUTS:
             outputs[name] = res[name]
 

@@ -881,3 +881,29 @@ def test_lean_component_runs_compute_as_the_stock_contexts_do(tmp_path):
         cases = reader.list_cases("root.c", out_stream=None)
         recorded.append([reader.get_case(c).outputs["y"].tolist() for c in cases])
     assert recorded[0] == recorded[1] and len(recorded[0]) >= 2
+
+
+def test_variable_views_name_the_scalars_in_the_arrays_order():
+    """``scalar_names`` is the order of ``array`` when every variable is one entry."""
+
+    class Comp(om.ExplicitComponent):
+        def setup(self):
+            self.add_input("b", 2.0)
+            self.add_input("a", 1.0)
+            self.add_output("y", 0.0)
+            self.add_output("z", np.zeros(2))
+
+        def compute(self, inputs, outputs):
+            pass
+
+    p = om.Problem(reports=False)
+    p.model.add_subsystem("c", Comp())
+    p.setup()
+    p.final_setup()
+    c = p.model.c
+    ins, outs = adapter.variable_views(c, c._inputs), adapter.variable_views(c, c._outputs)
+    assert ins.scalar_names == ("b", "a")
+    assert list(ins.array) == [2.0, 1.0]
+    assert outs.scalar_names is None  # z has two entries
+    ins.array[:] = [5.0, 6.0]  # one write lands in the named variables
+    assert float(c._inputs["b"][0]) == 5.0 and float(c._inputs["a"][0]) == 6.0

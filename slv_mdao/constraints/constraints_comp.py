@@ -93,16 +93,22 @@ class ConstraintsComp(CheckedComponent):
     def compute(self, inputs, outputs):
         """G of every active constraint, plus its required margin (0 by default)."""
         inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
-        for c in self._specs:  # numpy scalars: a tenth of the ufunc cost of (1,) arrays
-            outputs[c.output] = (
-                margin(
-                    c,
-                    inputs[c.quantity][0],
-                    inputs[c.limit_name][0] if c.limit_name is not None else None,
-                    inputs[c.reference][0] if c.reference is not None else None,
-                )
-                + inputs[c.margin_name][0]
+        values = [  # numpy scalars: a tenth of the ufunc cost of (1,) arrays
+            margin(
+                c,
+                inputs[c.quantity][0],
+                inputs[c.limit_name][0] if c.limit_name is not None else None,
+                inputs[c.reference][0] if c.reference is not None else None,
             )
+            + inputs[c.margin_name][0]
+            for c in self._specs
+        ]
+        order = tuple(c.output for c in self._specs)
+        if getattr(outputs, "scalar_names", None) == order:
+            outputs.array[:] = values  # every g a scalar, in the table's order: one write
+            return
+        for name, value in zip(order, values, strict=True):
+            outputs[name] = value
 
     def compute_partials(self, inputs, partials):
         """dg/d(quantity, limit, reference) of every active constraint."""

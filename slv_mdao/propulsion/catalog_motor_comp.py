@@ -58,5 +58,8 @@ class CatalogMotorComp(LeanExplicitComponent):
         if not 0 <= idx < len(cands):
             raise ValueError(f"{self.msginfo}: motor_index = {idx} outside 0..{len(cands) - 1}")
         rec = cands[idx]
+        if getattr(outputs, "scalar_names", None) == tuple(MOTOR_OUTPUTS):
+            outputs.array[:] = [float(getattr(rec, attr)) for attr, _, _ in MOTOR_OUTPUTS.values()]
+            return
         for name, (attr, _, _) in MOTOR_OUTPUTS.items():
             outputs[name] = float(getattr(rec, attr))

@@ -261,7 +261,11 @@ class TrajectoryComp(LeanExplicitComponent):
         inputs, outputs = variable_views(self, inputs), variable_views(self, outputs)
         self.flights += 1
         res, _ = self._simulate(inputs, record=False)
-        for name in self._output_names:
+        names = self._output_names
+        if getattr(outputs, "scalar_names", None) == names:  # all scalars, in order: one write
+            outputs.array[:] = [res[name] for name in names]
+            return
+        for name in names:
             outputs[name] = res[name]
 
     def timeseries(self, inputs: Any) -> dict[str, np.ndarray]:
