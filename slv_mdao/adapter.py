@@ -38,6 +38,7 @@ the ``_auto_ivc.`` source prefix       :func:`is_automatic_ivc_output`
 ``pymooProblem._evaluate``             :func:`install_pymoo_evaluation`
 ``Group._setup_transfers`` (transfers) :class:`PlannedTransfersGroup`
 ``ExplicitComponent._solve_nonlinear`` :class:`LeanExplicitComponent`
+``ElementwiseDuplicateElimination._do``  :class:`HashedMixedDuplicateElimination`
 =====================================  ==========================================
 """
 
@@ -59,6 +60,7 @@ from openmdao.core.driver import Driver
 from openmdao.drivers.autoscalers.autoscaler import Autoscaler
 from openmdao.utils.record_util import create_local_meta
 from pymoo.core.evaluator import Evaluator
+from pymoo.core.mixed import MixedVariableDuplicateElimination
 from pymoo.core.sampling import Sampling
 from pymoo.core.survival import Survival
 
@@ -1074,6 +1076,73 @@ class SamplingBase(Sampling):
     def sample(self, problem, n_samples: int, random_state) -> list:
         """``n_samples`` designs (for a mixed-variable problem: dicts keyed by variable)."""
         raise NotImplementedError
+
+
+class HashedMixedDuplicateElimination(MixedVariableDuplicateElimination):
+    """pymoo's ``MixedVariableDuplicateElimination``, deciding by hashing the designs.
+
+    ``ElementwiseDuplicateElimination._do`` (pymoo 0.6) compares the designs pair by pair
+    through ``is_equal`` (a Python call each: about 7,500 a generation of 50 offspring
+    against a population of 100, a fiftieth of the GA loop). For designs that are dicts with
+    the same keys and hashable values, none of them NaN, two designs are equal exactly when
+    their value tuples are (``==`` per value, as ``is_equal``; equal numbers hash alike), so a
+    set decides the same: in one population a design is a duplicate when an equal one comes
+    *later* (the stock loop's ``j > i``), against another population when any is equal.
+    Other designs go the stock way. ``tests/test_adapter.py`` compares both on populations
+    with duplicates.
+    """
+
+    def _do(self, pop, other, is_duplicate):
+        # ElementwiseDuplicateElimination._do: pymoo's extension point of the elimination
+        pops = [pop] if other is None else [pop, other]
+        names = None
+        keyed = []
+        for p in pops:
+            rows = []
+            for ind in p:
+                x = ind.X
+                if not isinstance(x, dict):
+                    return super()._do(pop, other, is_duplicate)
+                if names is None:
+                    names = tuple(x)
+                if len(x) != len(names):
+                    return super()._do(pop, other, is_duplicate)
+                try:
+                    row = tuple(x[k] for k in names)
+                    hash(row)
+                except (KeyError, TypeError):
+                    return super()._do(pop, other, is_duplicate)
+                if any(v != v for v in row):  # NaN: never equal to itself in is_equal
+                    return super()._do(pop, other, is_duplicate)
+                rows.append(row)
+            keyed.append(rows)
+        if other is None:
+            seen: set = set()
+            for i in range(len(keyed[0]) - 1, -1, -1):
+                if keyed[0][i] in seen:
+                    is_duplicate[i] = True
+                seen.add(keyed[0][i])
+        else:
+            theirs = set(keyed[1])
+            for i, row in enumerate(keyed[0]):
+                if row in theirs:
+                    is_duplicate[i] = True
+        return is_duplicate
+
+
+def hashed_duplicate_settings() -> dict[str, Any]:
+    """``alg_settings`` of a MixedVariableGA with :class:`HashedMixedDuplicateElimination`.
+
+    The same mating as MixedVariableGA's default (``MixedVariableMating`` with its default
+    selection, crossover and mutation), its duplicate elimination and the algorithm's own
+    replaced by the hashed one: the same decisions, so the same run.
+    """
+    from pymoo.core.mixed import MixedVariableMating
+
+    return {
+        "mating": MixedVariableMating(eliminate_duplicates=HashedMixedDuplicateElimination()),
+        "eliminate_duplicates": HashedMixedDuplicateElimination(),
+    }
 
 
 class BatchEvaluatorBase(Evaluator):

@@ -907,3 +907,46 @@ def test_variable_views_name_the_scalars_in_the_arrays_order():
     assert outs.scalar_names is None  # z has two entries
     ins.array[:] = [5.0, 6.0]  # one write lands in the named variables
     assert float(c._inputs["b"][0]) == 5.0 and float(c._inputs["a"][0]) == 6.0
+
+
+def test_hashed_duplicate_elimination_decides_as_the_stock_one():
+    """HashedMixedDuplicateElimination against MixedVariableDuplicateElimination."""
+    from pymoo.core.duplicate import ElementwiseDuplicateElimination
+    from pymoo.core.mixed import MixedVariableDuplicateElimination
+    from pymoo.core.population import Population
+
+    assert _params(ElementwiseDuplicateElimination._do) == ["self", "pop", "other", "is_duplicate"]
+    rng = np.random.default_rng(5)
+
+    def population(n):
+        xs = []
+        for _ in range(n):
+            xs.append(
+                {
+                    "k__0": rng.integers(0, 3),  # numpy integers, as pymoo's Integer
+                    "x__0": float(rng.integers(0, 3)),  # few values: many duplicates
+                    "y__0": np.float64(rng.choice([0.0, -0.0, 0.5])),
+                }
+            )
+        xs.append({"k__0": 1, "x__0": 1.0, "y__0": 0.5})  # int and float of equal value
+        xs.append({"y__0": 0.5, "k__0": 1.0, "x__0": 1})  # the same, keys in another order
+        return Population.new(X=xs)
+
+    for _ in range(20):
+        pop, other = population(12), population(8)
+        results = []
+        for elim in (
+            adapter.HashedMixedDuplicateElimination(),
+            MixedVariableDuplicateElimination(),
+        ):
+            results.append(
+                (
+                    elim.do(pop, return_indices=True)[1],
+                    elim.do(pop, other, return_indices=True)[1],
+                    elim.do(pop, other, to_itself=False, return_indices=True)[1],
+                )
+            )
+        assert results[0] == results[1]
+    # designs the hash cannot decide (a NaN) go the stock way
+    nan = Population.new(X=[{"a": float("nan")}, {"a": float("nan")}])
+    assert adapter.HashedMixedDuplicateElimination().do(nan, return_indices=True)[1] == [0, 1]

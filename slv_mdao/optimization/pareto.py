@@ -42,6 +42,7 @@ from pymoo.util.display.multi import MultiObjectiveOutput
 from slv_mdao.adapter import (
     MixedMultiObjectiveMixin,
     SamplingBase,
+    hashed_duplicate_settings,
     pymoo_variable_name,
     read_driver_cases,
 )
@@ -344,6 +345,7 @@ def make_pareto_driver(
     opt = case.optimizer
     driver = ParetoDriver(optimizer="MixedVariableGA", disp=False)
     driver.alg_settings["pop_size"] = opt.pop_size
+    driver.alg_settings.update(hashed_duplicate_settings())  # the same run, faster
     driver.alg_settings["sampling"] = SeededSampling(seeds)
     driver.run_settings["termination"] = ("n_gen", opt.generations)
     return configure_run(driver, opt.seed, callback)

@@ -26,7 +26,12 @@ from typing import Any
 import numpy as np
 from pymoo.core.callback import Callback
 
-from slv_mdao.adapter import merge_rank_recordings, rank_recording_files, read_driver_cases
+from slv_mdao.adapter import (
+    hashed_duplicate_settings,
+    merge_rank_recordings,
+    rank_recording_files,
+    read_driver_cases,
+)
 from slv_mdao.case import Case
 from slv_mdao.errors import InputError
 from slv_mdao.model.problem import OBJECTIVE_REF, build_problem, objective_output
@@ -302,6 +307,7 @@ def make_driver(
     """A configured ``RobustPymooDriver`` for the case's GA settings."""
     driver = RobustPymooDriver(optimizer="MixedVariableGA", disp=False)
     driver.alg_settings["pop_size"] = pop_size
+    driver.alg_settings.update(hashed_duplicate_settings())  # the same run, faster
     if algorithm == "PairNichingGA":
         from slv_mdao.optimization.search import (
             PairPolishCallback,
