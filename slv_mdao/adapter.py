@@ -175,6 +175,10 @@ class VariableViews:
     def __contains__(self, name: str) -> bool:
         return name in self._views
 
+    def get(self, name: str, default: Any = None) -> Any:
+        """The variable's view, or ``default`` (as ``Mapping.get``)."""
+        return self._views.get(name, default)
+
 
 def variable_views(component: om.ExplicitComponent, vector: Any) -> VariableViews | Mapping:
     """:class:`VariableViews` of one of ``component``'s vectors (inputs or outputs).
@@ -390,6 +394,7 @@ class DesvarCopyPlan:
     def __init__(self, driver: om.Driver, model: om.Group, out: np.ndarray, names: tuple):
         self.names = names
         self.designvars = driver._designvars
+        self.out = out
         self.out_key = (out.__array_interface__["data"][0], out.size)
         vec = driver._vectors["design_var"]
         self.vector = vec
@@ -433,12 +438,13 @@ class DesvarCopyPlan:
     def valid_for(self, driver: om.Driver, out: np.ndarray, names: tuple) -> bool:
         """True while the driver, the model's output array and the names are the same.
 
-        The output array is compared by address and size: with complex step allocated,
+        The output array is the same object in a real run (``asarray()`` returns the data
+        array itself), else compared by address and size: with complex step allocated,
         ``asarray()`` is a new real view of the same memory at each call.
         """
         return (
             names == self.names
-            and (out.__array_interface__["data"][0], out.size) == self.out_key
+            and (out is self.out or (out.__array_interface__["data"][0], out.size) == self.out_key)
             and driver._designvars is self.designvars
             and driver._vectors["design_var"] is self.vector
             and self.vector.asarray() is self.vector_data
@@ -485,6 +491,7 @@ class ResponsePlan:
     """
 
     def __init__(self, driver: om.Driver, model: om.Group, out: np.ndarray) -> None:
+        self.out = out
         self.out_key = (out.__array_interface__["data"][0], out.size)
         self.metas = (driver._objs, driver._cons)
         self.vectors = (driver._vectors["objective"], driver._vectors["constraint"])
@@ -519,7 +526,7 @@ class ResponsePlan:
     def valid_for(self, driver: om.Driver, out: np.ndarray) -> bool:
         """True while the driver's responses and the model's output array are the same."""
         return (
-            (out.__array_interface__["data"][0], out.size) == self.out_key
+            (out is self.out or (out.__array_interface__["data"][0], out.size) == self.out_key)
             and driver._objs is self.metas[0]
             and driver._cons is self.metas[1]
             and driver._vectors["objective"] is self.vectors[0]

@@ -616,9 +616,8 @@ def _check_choice(name: str, value: str, choices: Mapping[str, int]) -> int:
 
 def _scalar(value: Any) -> float:
     """A scalar input as a Python float: a number, or the first entry of an array."""
-    item = getattr(value, "item", None)
-    if item is not None and getattr(value, "size", 0) == 1:
-        return float(item())  # an ndarray view of one entry: no array round trip
+    if type(value) is np.ndarray and value.size == 1:
+        return float(value.item())  # an ndarray view of one entry: no array round trip
     if isinstance(value, (int, float)):
         return float(value)
     return float(np.asarray(value).ravel()[0])

@@ -15,7 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from slv_mdao.adapter import LeanExplicitComponent, exclude_from_check_partials, variable_views
+from slv_mdao.adapter import (
+    LeanExplicitComponent,
+    VariableViews,
+    exclude_from_check_partials,
+    variable_views,
+)
 from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
 from slv_mdao.trajectory.atmosphere import MODEL_CODES
 from slv_mdao.trajectory.kernel import (
@@ -228,9 +233,11 @@ class TrajectoryComp(LeanExplicitComponent):
     def _simulate(self, inputs: Any, record: bool):
         opt = self.options
         names = _INPUT_NAMES
-        if isinstance(inputs, Mapping):  # a user's dict: the scalars it lacks take defaults
+        if isinstance(inputs, VariableViews):  # the component's own inputs: all of them
+            values = inputs
+        elif isinstance(inputs, Mapping):  # a user's dict: the scalars it lacks take defaults
             values = {k: inputs[k] for k in names if k in inputs}
-        else:  # the component's own inputs: all of them
+        else:  # a vector
             values = {k: inputs[k] for k in names}
         common = {key: opt[key] for key in KERNEL_OPTIONS}
         if opt["earth"] == "rotating-3d":
