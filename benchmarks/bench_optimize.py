@@ -8,8 +8,9 @@ One run prints, side by side:
    with the ``RunRecorder`` write), the driver's desvar/response handling and pymoo;
 2. the GA-loop time per evaluation, recording on and off: the median over generations of
    (generation wall time / its evaluations), without instrumentation, then the median of
-   ``--repeats`` runs of each (alternating; the host's speed drifts by tens of per cent
-   within minutes, so one run says little); wall and CPU time;
+   ``--repeats`` runs of each, each in a fresh process as a user's run is (alternating; the
+   host's speed drifts by tens of per cent within minutes, so one run says little); wall
+   and CPU time;
    with ``--against REV``, also the GA loop of this code and of commit ``REV`` side by
    side (alternating fresh processes, medians and their ratio);
 3. unless ``--quick``: the paper-size run (PairNichingGA 100 x 200, seed 1) through the
@@ -145,29 +146,31 @@ def parts_of_an_evaluation(case, pop, gen, tmp: Path) -> dict[str, float]:
     return parts
 
 
-#: Run in a fresh process with a code tree on ``sys.path``: one GA loop, recording on;
-#: prints the (median wall, median CPU, mean wall) ms per evaluation as JSON.
+#: Run in a fresh process with a code tree on ``sys.path``: one GA loop (recording on or
+#: off); prints the (median wall, median CPU, mean wall) ms per evaluation as JSON.
 _LOOP_SCRIPT = """
 import json, sys, tempfile
 from pathlib import Path
-tree, pop, gen = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+tree, pop, gen, record = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4] == "1"
 sys.path[:0] = [tree, tree + "/benchmarks"]
 import bench_optimize as b
 from slv_mdao.case import load_case
 case = load_case(b.CASE)
 with tempfile.TemporaryDirectory() as d:
     b.ga_run(case, 10, 2, True, Path(d) / "warm.sqlite")
-    clk, _ = b.ga_run(case, pop, gen, True, Path(d) / "run.sqlite")
+    clk, _ = b.ga_run(case, pop, gen, record, Path(d) / "run.sqlite")
 print(json.dumps(clk.per_evaluation_ms()))
 """
 
 
-def loop_in_process(tree: Path, pop: int, gen: int) -> tuple[float, float, float]:
-    """One GA loop of the code in ``tree`` (recording on), in its own process."""
+def loop_in_process(
+    tree: Path, pop: int, gen: int, record: bool = True
+) -> tuple[float, float, float]:
+    """One GA loop of the code in ``tree``, in its own process (as a user's run is)."""
     import json
 
     env = {**os.environ, "OPENMDAO_REPORTS": "0", "PYTHONPATH": str(tree)}
-    cmd = [sys.executable, "-c", _LOOP_SCRIPT, str(tree), str(pop), str(gen)]
+    cmd = [sys.executable, "-c", _LOOP_SCRIPT, str(tree), str(pop), str(gen), str(int(record))]
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
     if proc.returncode != 0:
         raise RuntimeError(f"{tree}: {(proc.stderr.strip().splitlines() or ['-'])[-1]}")
@@ -322,18 +325,16 @@ def main() -> None:
             "recording on": [],
             "recording off": [],
         }
-        for k in range(a.repeats):  # alternating, so that a slow spell of the host hits both
+        for _ in range(a.repeats):  # alternating, so that a slow spell of the host hits both
             for label, record in (("recording on", True), ("recording off", False)):
-                out = tmp / f"{record}-{k}.sqlite"
-                clk, _ = ga_run(case, a.loop_pop, a.loop_gen, record, out)
-                runs[label].append(clk.per_evaluation_ms())
+                runs[label].append(loop_in_process(ROOT, a.loop_pop, a.loop_gen, record))
         loop = {
             label: tuple(statistics.median(r[i] for r in rs) for i in range(3))
             for label, rs in runs.items()
         }
         print(
             f"\n2. GA loop per evaluation (median over generations, then the median of "
-            f"{a.repeats} runs; no instrumentation)"
+            f"{a.repeats} runs, each in a fresh process; no instrumentation)"
         )
         for label, (wall, cpu, _mean) in loop.items():
             spread = ", ".join(f"{r[0]:.3f}" for r in runs[label])
