@@ -377,80 +377,6 @@ class MixedMultiObjectiveMixin:
         self.alg_class = self.get_algorithm(self.options["optimizer"])
 
 
-class DesvarCopyPlan:
-    """Where :meth:`GuardedDriverBase._set_design_vars` copies each design variable.
-
-    ``vector_index`` (positions in the driver's design-var vector, by its public
-    ``metadata`` slices) and ``model_index`` (positions in the model's flat output array)
-    of the design variables that ``Driver._set_design_var`` would only copy; ``others``,
-    the names it must handle itself (discrete, distributed, remote, or with units).
-    Private OpenMDAO state read here, as ``Driver._set_design_var`` reads it:
-    ``Driver._designvars`` (metadata: ``source``, ``indices``, ``units``),
-    ``Driver._designvars_discrete``, ``Driver._remote_dvs``, ``Driver._dist_driver_vars``,
-    ``Driver._vectors['design_var']`` and ``Vector._abs_get_val`` (the flat view of an
-    output, whose offset in ``Vector.asarray()`` gives its positions).
-    """
-
-    def __init__(self, driver: om.Driver, model: om.Group, out: np.ndarray, names: tuple):
-        self.names = names
-        self.designvars = driver._designvars
-        self.out = out
-        self.out_key = (out.__array_interface__["data"][0], out.size)
-        vec = driver._vectors["design_var"]
-        self.vector = vec
-        self.vector_data = vec.asarray()
-        vec_idx, model_idx, others = [], [], []
-        base = out.__array_interface__["data"][0]
-        for name in names:
-            meta = driver._designvars[name]
-            src = meta["source"]
-            if (
-                name in driver._designvars_discrete
-                or src in driver._remote_dvs
-                or name in driver._dist_driver_vars
-                or meta.get("units") is not None
-                or not model._outputs._contains_abs(src)
-            ):
-                others.append(name)
-                continue
-            view = model._outputs._abs_get_val(src)
-            offset = view.__array_interface__["data"][0] - base
-            if (
-                not np.shares_memory(view, out)
-                or view.strides != (out.itemsize,)
-                or offset % out.itemsize
-            ):
-                others.append(name)
-                continue
-            positions = np.arange(view.size) + offset // out.itemsize
-            indices = meta["indices"]
-            if indices is not None:
-                positions = positions[indices()]
-            sl = vec.metadata[name]["slice"]
-            vec_idx.extend(range(vec.asarray().size)[sl])
-            model_idx.extend(np.atleast_1d(positions).tolist())
-        if len(vec_idx) != len(model_idx):
-            raise RuntimeError("design variable sizes differ between driver and model")
-        self.vector_index = np.array(vec_idx, dtype=np.intp)
-        self.model_index = np.array(model_idx, dtype=np.intp)
-        self.others = tuple(others)
-
-    def valid_for(self, driver: om.Driver, out: np.ndarray, names: tuple) -> bool:
-        """True while the driver, the model's output array and the names are the same.
-
-        The output array is the same object in a real run (``asarray()`` returns the data
-        array itself), else compared by address and size: with complex step allocated,
-        ``asarray()`` is a new real view of the same memory at each call.
-        """
-        return (
-            names == self.names
-            and (out is self.out or (out.__array_interface__["data"][0], out.size) == self.out_key)
-            and driver._designvars is self.designvars
-            and driver._vectors["design_var"] is self.vector
-            and self.vector.asarray() is self.vector_data
-        )
-
-
 def _output_positions(model: om.Group, out: np.ndarray, src: str, indices) -> np.ndarray | None:
     """Positions of output ``src`` (at ``indices``) in the model's flat output array ``out``.
 
@@ -469,6 +395,83 @@ def _output_positions(model: om.Group, out: np.ndarray, src: str, indices) -> np
     if indices is not None:
         positions = positions[indices.as_array()]
     return np.atleast_1d(positions).astype(np.intp)
+
+
+class _SameArray:
+    """Recognizes the model's flat output array again, as the plans need it.
+
+    In a real run ``asarray()`` returns the data array itself (the same object); with
+    complex step allocated it is a new real view of the same memory at each call, so the
+    address and size are compared then.
+    """
+
+    __slots__ = ("array", "key")
+
+    def __init__(self, array: np.ndarray) -> None:
+        self.array = array
+        self.key = (array.__array_interface__["data"][0], array.size)
+
+    def matches(self, array: np.ndarray) -> bool:
+        """True for the same array, or a view of the same memory and size."""
+        return array is self.array or (
+            (array.__array_interface__["data"][0], array.size) == self.key
+        )
+
+
+class DesvarCopyPlan:
+    """Where :meth:`GuardedDriverBase._set_design_vars` copies each design variable.
+
+    ``vector_index`` (positions in the driver's design-var vector, by its public
+    ``metadata`` slices) and ``model_index`` (positions in the model's flat output array)
+    of the design variables that ``Driver._set_design_var`` would only copy; ``others``,
+    the names it must handle itself (discrete, distributed, remote, or with units).
+    Private OpenMDAO state read here, as ``Driver._set_design_var`` reads it:
+    ``Driver._designvars`` (metadata: ``source``, ``indices``, ``units``),
+    ``Driver._designvars_discrete``, ``Driver._remote_dvs``, ``Driver._dist_driver_vars``,
+    ``Driver._vectors['design_var']`` and ``Vector._abs_get_val`` (the flat view of an
+    output, whose offset in ``Vector.asarray()`` gives its positions).
+    """
+
+    def __init__(self, driver: om.Driver, model: om.Group, out: np.ndarray, names: tuple):
+        self.names = names
+        self.designvars = driver._designvars
+        self.out = _SameArray(out)
+        vec = driver._vectors["design_var"]
+        self.vector = vec
+        self.vector_data = vec.asarray()
+        vec_idx, model_idx, others = [], [], []
+        for name in names:
+            meta = driver._designvars[name]
+            src = meta["source"]
+            positions = None
+            if not (
+                name in driver._designvars_discrete
+                or src in driver._remote_dvs
+                or name in driver._dist_driver_vars
+                or meta.get("units") is not None
+            ):
+                positions = _output_positions(model, out, src, meta["indices"])
+            if positions is None:
+                others.append(name)
+                continue
+            sl = vec.metadata[name]["slice"]
+            vec_idx.extend(range(vec.asarray().size)[sl])
+            model_idx.extend(positions.tolist())
+        if len(vec_idx) != len(model_idx):
+            raise RuntimeError("design variable sizes differ between driver and model")
+        self.vector_index = np.array(vec_idx, dtype=np.intp)
+        self.model_index = np.array(model_idx, dtype=np.intp)
+        self.others = tuple(others)
+
+    def valid_for(self, driver: om.Driver, out: np.ndarray, names: tuple) -> bool:
+        """True while the driver, the model's output array and the names are the same."""
+        return (
+            names == self.names
+            and self.out.matches(out)
+            and driver._designvars is self.designvars
+            and driver._vectors["design_var"] is self.vector
+            and self.vector.asarray() is self.vector_data
+        )
 
 
 class ResponsePlan:
@@ -491,8 +494,7 @@ class ResponsePlan:
     """
 
     def __init__(self, driver: om.Driver, model: om.Group, out: np.ndarray) -> None:
-        self.out = out
-        self.out_key = (out.__array_interface__["data"][0], out.size)
+        self.out = _SameArray(out)
         self.metas = (driver._objs, driver._cons)
         self.vectors = (driver._vectors["objective"], driver._vectors["constraint"])
         self.ok = True
@@ -526,7 +528,7 @@ class ResponsePlan:
     def valid_for(self, driver: om.Driver, out: np.ndarray) -> bool:
         """True while the driver's responses and the model's output array are the same."""
         return (
-            (out is self.out or (out.__array_interface__["data"][0], out.size) == self.out_key)
+            self.out.matches(out)
             and driver._objs is self.metas[0]
             and driver._cons is self.metas[1]
             and driver._vectors["objective"] is self.vectors[0]
@@ -649,7 +651,7 @@ class PymooEvaluation:
             vec.driver_scaling = True
             driver._set_design_vars(desvar_names=self.cont_names, driver_scaling=True)
             problem._run_model()
-            flat = getattr(driver, "flat_responses", lambda: None)()
+            flat = driver.flat_responses()
             if flat is not None:
                 self._fill_from_flat(flat, out)
             else:

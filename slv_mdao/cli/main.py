@@ -539,18 +539,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = _OneLineParser(prog="slv-mdao", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
-    def case_cmd(name: str, help_: str, optional: bool = False) -> argparse.ArgumentParser:
+    def case_cmd(
+        name: str,
+        help_: str,
+        optional: bool = False,
+        set_help: str = "override an initial design value or a parameter",
+    ) -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help_)
         if optional:
             sp.add_argument("case", nargs="?", help="case file (TOML); not with --resume")
         else:
             sp.add_argument("case", help="case file (TOML)")
-        sp.add_argument(
-            "--set",
-            action="append",
-            metavar="NAME=VALUE",
-            help="override an initial design value or a parameter",
-        )
+        sp.add_argument("--set", action="append", metavar="NAME=VALUE", help=set_help)
         _allow_import(sp)
         return sp
 
@@ -593,14 +593,8 @@ def build_parser() -> argparse.ArgumentParser:
     op.add_argument("--no-report", action="store_true", help="do not write the report")
     op.set_defaults(func=cmd_optimize)
 
-    en = sub.add_parser("enumerate", help="optimize every admissible motor pair: the certificate")
-    en.add_argument("case", nargs="?", help="case file (TOML); not with --resume")
-    _allow_import(en)
-    en.add_argument(
-        "--set",
-        action="append",
-        metavar="NAME=VALUE",
-        help="override an initial design value or a parameter",
+    en = case_cmd(
+        "enumerate", "optimize every admissible motor pair: the certificate", optional=True
     )
     en.add_argument(
         "--out",
@@ -659,14 +653,11 @@ def build_parser() -> argparse.ArgumentParser:
     n2.add_argument("--out", default="n2.html", help="output HTML file (.html)")
     n2.set_defaults(func=cmd_n2)
 
-    st = sub.add_parser("study", help="a trade study: one search per point of a grid of missions")
-    st.add_argument("case", nargs="?", help="case file (TOML); not with --resume")
-    _allow_import(st)
-    st.add_argument(
-        "--set",
-        action="append",
-        metavar="NAME=VALUE",
-        help="override an initial design value or a parameter (every point)",
+    st = case_cmd(
+        "study",
+        "a trade study: one search per point of a grid of missions",
+        optional=True,
+        set_help="override an initial design value or a parameter (every point)",
     )
     st.add_argument(
         "--vary",

@@ -58,6 +58,7 @@ class ConstraintsComp(CheckedComponent):
         if unknown:
             raise ValueError(f"unknown constraints {unknown}; known: {list(BY_OUTPUT)}")
         self._specs = [c for c in CONSTRAINT_TABLE if c.output in names]
+        self._output_order = tuple(c.output for c in self._specs)
         added: set[str] = set()
         for c in self._specs:
             for q in (c.quantity, c.reference):
@@ -103,7 +104,7 @@ class ConstraintsComp(CheckedComponent):
             + inputs[c.margin_name][0]
             for c in self._specs
         ]
-        order = tuple(c.output for c in self._specs)
+        order = self._output_order
         if getattr(outputs, "scalar_names", None) == order:
             outputs.array[:] = values  # every g a scalar, in the table's order: one write
             return

@@ -488,12 +488,7 @@ def _enumerate(
     if progress:
         print(
             f"enumerate: {len(todo)} pairs to optimize ({len(done)} already done, "
-            f"{len(skipped)} skipped), "
-            + (
-                f"{parallel.size()} MPI ranks"
-                if parallel.world() is not None
-                else f"{settings['workers']} workers"
-            ),
+            f"{len(skipped)} skipped), " + parallel.describe_workers(settings["workers"]),
             file=sys.stderr,
             flush=True,
         )

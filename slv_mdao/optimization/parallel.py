@@ -75,6 +75,11 @@ def size() -> int:
     return comm.size if comm is not None else 1
 
 
+def describe_workers(workers: int) -> str:
+    """``"2 MPI ranks"`` under MPI, else ``"<workers> workers"``: for a progress line."""
+    return f"{size()} MPI ranks" if world() is not None else f"{workers} workers"
+
+
 def is_root() -> bool:
     """Whether this process is rank 0: the one that writes the run folder and prints."""
     return rank() == 0

@@ -780,11 +780,7 @@ def _study(
     if progress:
         print(
             f"study: {len(todo)} points to run ({len(done)} already done) of {len(points)}, "
-            + (
-                f"{parallel.size()} MPI ranks"
-                if parallel.world() is not None
-                else f"{min(workers, max(len(todo), 1))} workers"
-            ),
+            + parallel.describe_workers(min(workers, max(len(todo), 1))),
             file=sys.stderr,
             flush=True,
         )

@@ -19,6 +19,8 @@ MOTOR_OUTPUTS = {
     "lead_time": ("lead_time", "month", "procurement lead time of the motor (catalog estimate)"),
     "catalog_id": ("id", None, "catalog id of the selected motor"),
 }
+#: The outputs in the order they are declared (and lie in the output vector).
+_OUTPUT_ORDER = tuple(MOTOR_OUTPUTS)
 
 
 class CatalogMotorComp(LeanExplicitComponent):
@@ -58,7 +60,7 @@ class CatalogMotorComp(LeanExplicitComponent):
         if not 0 <= idx < len(cands):
             raise ValueError(f"{self.msginfo}: motor_index = {idx} outside 0..{len(cands) - 1}")
         rec = cands[idx]
-        if getattr(outputs, "scalar_names", None) == tuple(MOTOR_OUTPUTS):
+        if getattr(outputs, "scalar_names", None) == _OUTPUT_ORDER:
             outputs.array[:] = [float(getattr(rec, attr)) for attr, _, _ in MOTOR_OUTPUTS.values()]
             return
         for name, (attr, _, _) in MOTOR_OUTPUTS.items():
