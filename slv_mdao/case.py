@@ -67,7 +67,13 @@ from slv_mdao.data.parameters import (
 from slv_mdao.data.ranges import Range
 from slv_mdao.data.textfile import read_text
 from slv_mdao.errors import InputError
-from slv_mdao.names import ALGORITHMS, BUILTIN_OBJECTIVES, MOTOR_SLOTS, registered_objectives
+from slv_mdao.names import (
+    ALGORITHMS,
+    BUILTIN_OBJECTIVES,
+    EVIDENCE_MODES,
+    MOTOR_SLOTS,
+    registered_objectives,
+)
 
 _STAGE3_DESCRIPTIONS = {
     "motor_length": "third-stage case cylindrical length L_m3",
@@ -226,6 +232,8 @@ class OptimizerSettings:
     pop_size: int = 100
     generations: int = 200
     seed: int = 1
+    #: PairNichingGA's per-pair stage after the search (:data:`~slv_mdao.names.EVIDENCE_MODES`)
+    evidence: str = "pairs"
 
 
 @dataclass(frozen=True)
@@ -404,8 +412,9 @@ class Case:
         objective : str or None
             Objective name (``--objective``).
         **optimizer
-            ``algorithm``, ``pop_size``, ``generations``, ``seed`` (``None`` values are
-            ignored; ``--algorithm``, ``--pop``, ``--gen``, ``--seed``).
+            ``algorithm``, ``pop_size``, ``generations``, ``seed``, ``evidence`` (``None``
+            values are ignored; ``--algorithm``, ``--pop``, ``--gen``, ``--seed``,
+            ``--evidence``).
         """
         flags = {
             "objective": "--objective",
@@ -413,6 +422,7 @@ class Case:
             "pop_size": "--pop",
             "generations": "--gen",
             "seed": "--seed",
+            "evidence": "--evidence",
         }
         case = self
         for key, val in (("objective", objective), *optimizer.items()):
@@ -1145,9 +1155,13 @@ def _parse_optimizer(source: str, table: Any) -> OptimizerSettings:
     algorithm = opt_r.get("algorithm", "MixedVariableGA", (str,), "a string")
     if algorithm not in ALGORITHMS:
         raise InputError(source, "optimizer.algorithm", algorithm, f"must be one of {ALGORITHMS}")
+    evidence = opt_r.get("evidence", OptimizerSettings.evidence, (str,), "a string")
+    if evidence not in EVIDENCE_MODES:
+        raise InputError(source, "optimizer.evidence", evidence, f"must be one of {EVIDENCE_MODES}")
     defaults = OptimizerSettings()
     optimizer = OptimizerSettings(
         algorithm=algorithm,
+        evidence=evidence,
         **{
             key: opt_r.integer(key, getattr(defaults, key), lo=lo)
             for key, lo in OPTIMIZER_MINIMUMS.items()

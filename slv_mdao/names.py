@@ -99,6 +99,9 @@ OBJECTIVE_OUTPUTS: tuple[str, ...] = (*BUILTIN_OBJECTIVE_OUTPUTS.values(), PLUGI
 
 #: GA algorithms of ``[optimizer] algorithm``: pymoo's stock one and the pair-niching search.
 ALGORITHMS: tuple[str, ...] = ("MixedVariableGA", "PairNichingGA")
+#: ``[optimizer] evidence`` / ``--evidence``: ``pairs``, PairNichingGA's per-pair stage
+#: after the search (every motor pair accounted for); ``none``, the search alone.
+EVIDENCE_MODES: tuple[str, ...] = ("pairs", "none")
 
 #: Entry-point group of user objective components (``pyproject.toml`` of a plug-in).
 OBJECTIVE_ENTRY_POINT_GROUP = "slv_mdao.objectives"

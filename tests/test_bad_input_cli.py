@@ -84,8 +84,10 @@ def test_pair_niching_runs_one_generation(paper_case_path, tmp_path, capsys):
     code = main([*argv, "--pop", "6", "--out", str(out), "--quiet", "--no-report"])
     assert code in (0, 1) and "Traceback" not in capsys.readouterr().err
     saved = json.loads((out / RESULT_FILE).read_text())
-    assert saved["generations"] == 1 and saved["evaluations"] == 7
-    assert len(saved["history"]) == 1
+    # one generation of 6 after the initial point, then the per-pair stage
+    assert saved["generations"] == 1
+    assert saved["evaluations"] == 7 + saved["evidence_evaluations"]
+    assert len(saved["history"]) == 1 and len(saved["evidence"]) == 28
 
 
 def test_objective_bogus(refused, paper_case_path):
@@ -238,7 +240,9 @@ def test_long_run_warns_with_its_estimate(paper_case_path, tmp_path, monkeypatch
     argv = ["optimize", str(paper_case_path), "--pop", "4", "--gen", "2", "--out", str(out)]
     assert main([*argv, "--quiet", "--no-report"]) in (0, 1)
     lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("slv-mdao: warning: a long run: 9 evaluations")
+    # 4 x 2 and the initial point, and the per-pair stage's 28 pairs x 3 starts x 42 at most
+    expected = f"slv-mdao: warning: a long run: {9 + 28 * 3 * 42:,} evaluations"
+    assert len(lines) == 1 and lines[0].startswith(expected)
     assert (out / RESULT_FILE).is_file()  # a warning, not a refusal
 
 

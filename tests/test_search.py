@@ -57,7 +57,8 @@ def test_pair_niching_run_respects_budget_and_records_every_case(paper_case, tmp
         algorithm="PairNichingGA",
         progress=False,
     )
-    assert res["evaluations"] <= 20 * 100 + 2  # + the initial and the final re-evaluation
+    # + the initial and the final re-evaluation, and the per-pair stage after the search
+    assert res["evaluations"] - res["evidence_evaluations"] <= 20 * 100 + 2
     cr = om.CaseReader(res["recorder"])
     assert len(cr.list_cases("driver", out_stream=None)) == res["evaluations"]
     assert res["best"] is not None, "the polish makes a feasible design within 2000 evaluations"
@@ -138,3 +139,78 @@ def test_the_polish_leaves_pinned_variables_alone(paper_case, tmp_path):
     assert res["polish"], "the schedule polished"
     for name in ("motor_length", "grain_density"):  # pinned: never moved
         assert res["final_point"]["design"][name] == design["design"][name]
+
+
+def test_the_per_pair_stage_accounts_for_every_pair(paper_case, tmp_path):
+    """Every pair gets a row: proven infeasible by a bound, or optimized; all recorded."""
+    import json
+
+    from slv_mdao.optimization.evidence import FEASIBLE, INFEASIBLE, PROVEN_INFEASIBLE
+
+    case = paper_case.with_candidates(stage1_motor=[12], stage2_motor=[21, 22, 23])
+    res = optimize(
+        case,
+        pop_size=10,
+        generations=3,
+        seed=3,
+        out_dir=tmp_path / "e",
+        algorithm="PairNichingGA",
+        progress=False,
+    )
+    rows = {tuple(r["motors"]): r for r in res["evidence"]}
+    assert set(rows) == {(12, 21), (12, 22), (12, 23)}
+    assert rows[(12, 21)]["status"] == PROVEN_INFEASIBLE  # C8: motor 21 is wider than 12
+    assert rows[(12, 21)]["bound"]["name"].startswith("C8")
+    for pair in ((12, 22), (12, 23)):
+        assert rows[pair]["status"] in (FEASIBLE, INFEASIBLE)
+        assert rows[pair]["starts"] >= 2 and rows[pair]["evaluations"] > 0
+    # a budget of 30 gives a quick stage: a screening, and it says so
+    assert res["evidence_headline"].startswith("screened 3 pairs, not a certificate")
+    assert res["certified"] is False
+    spent = sum(r["evaluations"] for r in rows.values())
+    assert res["evidence_evaluations"] == spent
+    cr = om.CaseReader(res["recorder"])
+    assert len(cr.list_cases("driver", out_stream=None)) == res["evaluations"]
+    feasible = [r["objective"] for r in rows.values() if r["status"] == FEASIBLE]
+    if feasible:  # the run's answer is the stage's best when the stage found it
+        assert res["best_objective"] <= min(feasible) + 1e-6
+    saved = json.loads((tmp_path / "e" / "result.json").read_text())
+    assert saved["evidence"] == json.loads(json.dumps(res["evidence"]))
+
+
+#: The certificates' best (``slv-mdao enumerate``, docs/trajectory.md and
+#: docs/optimization.md): the paper case's from tests/golden/certified_optimum.json.
+CERTIFIED = {
+    "alcantara_600km_equatorial": ((13, 23), 16_820.5),
+}
+
+
+@pytest.mark.slow  # a whole default run (about 70 s on two cores): CI's slow selection
+def test_alcantara_default_search_ends_on_the_certified_pair(tmp_path):
+    """The documented default run ended 6.8 % heavy on 13 + 22; the per-pair stage finds 13 + 23."""
+    from slv_mdao.case import load_case
+
+    case = load_case(Path(__file__).parents[1] / "cases" / "alcantara_600km_equatorial.toml")
+    res = optimize(case, out_dir=tmp_path / "a", progress=False)
+    pair, mass = CERTIFIED["alcantara_600km_equatorial"]
+    design = res["best"]["design"]
+    assert (design["stage1_motor"], design["stage2_motor"]) == pair
+    assert res["best_objective"] == pytest.approx(mass, rel=0.005)
+    assert res["evidence_headline"].startswith("certified among 28 pairs")
+
+
+@pytest.mark.slow  # two small runs with their per-pair stage (about 15 s each)
+@pytest.mark.parametrize("stem", ["paper_100kg_600km", "alcantara_600km_equatorial"])
+def test_a_small_budget_ends_feasible_near_the_certificate(stem, tmp_path):
+    """``--pop 30 --gen 20`` found nothing feasible on every shipped case before the stage."""
+    import json
+
+    from slv_mdao.case import load_case
+
+    golden = json.loads((Path(__file__).parent / "golden" / "certified_optimum.json").read_text())
+    cert = dict(CERTIFIED, paper_100kg_600km=((12, 23), golden["results"]["gross_mass_kg"]))
+    case = load_case(Path(__file__).parents[1] / "cases" / f"{stem}.toml")
+    res = optimize(case, pop_size=30, generations=20, out_dir=tmp_path / stem, progress=False)
+    assert res["best"] is not None
+    assert res["best_objective"] == pytest.approx(cert[stem][1], rel=0.02)
+    assert res["evidence_headline"].startswith("screened 28 pairs, not a certificate")

@@ -30,6 +30,7 @@ from slv_mdao.cli.checks import (
 from slv_mdao.errors import InputError
 from slv_mdao.names import (
     CERTIFY_DEFAULTS,
+    EVIDENCE_MODES,
     OPTIMIZE_RECORD,
     RECORD_MODES,
     RESULT_FILE,
@@ -67,6 +68,7 @@ def _load(args: argparse.Namespace):
         algorithm=getattr(args, "algorithm", None),
         pop_size=getattr(args, "pop", None),
         generations=getattr(args, "gen", None),
+        evidence=getattr(args, "evidence", None),
     )
 
 
@@ -248,7 +250,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         _refuse_with_resume(
             args,
             ("overwrite", "case", "set", "pop", "gen", "seed", "out", "algorithm", "objective")
-            + ("objectives", "record"),
+            + ("objectives", "record", "evidence"),
             "run",
         )
         folder = check_input_folder(args.resume, "--resume")
@@ -424,7 +426,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         _refuse_with_resume(
             args,
             ("case", "set", "vary", "bounds", "pop", "gen", "seed", "out", "algorithm")
-            + ("objective", "certify", "starts", "maxiter", "record"),
+            + ("objective", "certify", "starts", "maxiter", "record", "evidence"),
             "study",
         )
         folder = check_input_folder(args.resume, "--resume")
@@ -637,6 +639,13 @@ def build_parser() -> argparse.ArgumentParser:
         "the same result as an uninterrupted run",
     )
     op.add_argument("--algorithm", help="MixedVariableGA or PairNichingGA (default: case)")
+    op.add_argument(
+        "--evidence",
+        metavar="|".join(EVIDENCE_MODES),
+        help="PairNichingGA's per-pair stage after the search (default: case, 'pairs'): "
+        "every motor pair proven infeasible, bounded out or optimized from several starts; "
+        "'none': the search alone",
+    )
     op.add_argument("--objective", help="objective name overriding the case's")
     op.add_argument(
         "--objectives",
@@ -755,6 +764,12 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--gen", type=int, help="generations of each point (default: case)")
     st.add_argument("--seed", type=int, help="random seed of each point (default: case)")
     st.add_argument("--algorithm", help="MixedVariableGA or PairNichingGA (default: case)")
+    st.add_argument(
+        "--evidence",
+        metavar="|".join(EVIDENCE_MODES),
+        help="each point's per-pair stage after its search (default: case, 'pairs'); "
+        "'none': the search alone",
+    )
     st.add_argument("--objective", help="objective name overriding the case's")
     st.add_argument(
         "--certify",

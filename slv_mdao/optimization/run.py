@@ -274,9 +274,12 @@ class ResourceEstimate:
 
 
 def estimate_run(
-    pop_size: int, generations: int, record: str = OPTIMIZE_RECORD
+    pop_size: int, generations: int, record: str = OPTIMIZE_RECORD, evidence_pairs: int = 0
 ) -> ResourceEstimate:
     """The resources of a GA run of ``pop_size`` x ``generations`` on the paper's model.
+
+    ``evidence_pairs``: motor pairs of PairNichingGA's per-pair stage, each counted at its
+    most (:func:`slv_mdao.optimization.evidence.evidence_evaluations`).
 
     Time: the evaluations at :data:`EVALUATION_TIME_S` each, plus pymoo's duplicate checks
     (:data:`DUPLICATE_CHECK_TIME_S` per pair of members, ``pop_size**2`` pairs a
@@ -286,7 +289,10 @@ def estimate_run(
     another record mode than ``all`` (``feasible``: every case counted as recorded, the
     most it can record; ``improving`` records a few dozen).
     """
-    n = evaluation_budget(pop_size, generations) + 1
+    from slv_mdao.optimization.evidence import evidence_evaluations
+
+    budget = evaluation_budget(pop_size, generations)
+    n = budget + 1 + evidence_evaluations(evidence_pairs, budget)
     wall = n * EVALUATION_TIME_S + generations * float(pop_size) ** 2 * DUPLICATE_CHECK_TIME_S
     memory = PROCESS_MEMORY_B + pop_size * INDIVIDUAL_MEMORY_B
     disk = {
@@ -295,6 +301,13 @@ def estimate_run(
         "improving": n * RESUME_LOG_CASE_B,
     }[record]
     return ResourceEstimate(n, memory, wall, disk)
+
+
+def evidence_pairs(case: Case) -> int:
+    """Motor pairs of the run's per-pair stage (PairNichingGA: every pair; else none)."""
+    if case.optimizer.algorithm != "PairNichingGA" or case.optimizer.evidence == "none":
+        return 0
+    return len(case.candidates["stage1_motor"]) * len(case.candidates["stage2_motor"])
 
 
 def check_resources(
@@ -388,6 +401,11 @@ def make_driver(
     driver.alg_settings["pop_size"] = pop_size
     driver.alg_settings.update(hashed_duplicate_settings())  # the same run, faster
     if algorithm == "PairNichingGA":
+        from slv_mdao.optimization.evidence import (
+            PairEvidence,
+            classify_pairs,
+            start_evaluations,
+        )
         from slv_mdao.optimization.search import (
             PairPolishCallback,
             catalog_rows,
@@ -397,6 +415,14 @@ def make_driver(
 
         budget = evaluation_budget(pop_size, generations)
         driver.alg_settings.update(pair_niching_settings(case))
+        evidence = None
+        if case.optimizer.evidence == "pairs":
+            evidence = PairEvidence(
+                classify_pairs(case),
+                mass_objective=objective_output(case) == BUILTIN_OBJECTIVE_OUTPUTS["gross_mass"],
+                seed=seed,
+                max_points=start_evaluations(budget),
+            )
         callback = PairPolishCallback(
             at_evals=polish_schedule(budget),
             budget=budget,
@@ -404,6 +430,7 @@ def make_driver(
             inner=callback,
             motor_ids=tuple([m.id for m in case.candidates[s]] for s in MOTOR_SLOTS),
             constraint_names=case.constraint_names,
+            evidence=evidence,
         )
         # stop before the generation that would pass the budget (the initial point is +1)
         # (at least one generation: --gen 1 would be a budget of 0, which pymoo divides by)
@@ -530,7 +557,7 @@ def optimize(
     if check_budget:
         opt = case.optimizer
         check_resources(
-            estimate_run(opt.pop_size, opt.generations, record),
+            estimate_run(opt.pop_size, opt.generations, record, evidence_pairs(case)),
             ("--pop", opt.pop_size),
             ("--pop x --gen", f"{opt.pop_size} x {opt.generations}"),
             out,
@@ -748,7 +775,10 @@ def _resume_case(out: Path, old: dict[str, Any], allow_import: bool) -> Case:
     check_objective(case)
     opt = case.optimizer
     record = old.get("record", "all")
-    check_resources(estimate_run(opt.pop_size, opt.generations, record), ("--resume", str(out)))
+    check_resources(
+        estimate_run(opt.pop_size, opt.generations, record, evidence_pairs(case)),
+        ("--resume", str(out)),
+    )
     return case
 
 
@@ -1087,6 +1117,18 @@ def _result(
         ],
         "paper_reference": case.paper_reference,
     }
+    cb = driver.run_settings.get("callback")
+    rows = getattr(cb, "evidence_rows", None)
+    if rows is not None:  # PairNichingGA's per-pair stage
+        from slv_mdao.optimization.evidence import evidence_certified, evidence_headline
+
+        n_pairs = len(case.candidates["stage1_motor"]) * len(case.candidates["stage2_motor"])
+        result["evidence"] = rows
+        result["evidence_evaluations"] = cb.evidence_evaluations
+        cap = cb.evidence_max_points
+        result["evidence_start_evaluations"] = cap
+        result["evidence_headline"] = evidence_headline(rows, n_pairs, cap)
+        result["certified"] = evidence_certified(rows, n_pairs, cap)
     if best is not None:
         result["best_objective"] = best["objective"]["value"]
         result["margins"] = {k: -v for k, v in best["constraints"].items()}

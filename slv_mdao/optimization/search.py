@@ -115,10 +115,6 @@ class PairNicheSurvival(SurvivalBase):
         return pop[survivors]
 
 
-class _BudgetSpentError(Exception):
-    """Raised inside SLSQP's callbacks when the polish budget is spent."""
-
-
 class PairPolishCallback(Callback):
     """Polish the leading motor pairs' best designs with SLSQP at scheduled generations.
 
@@ -147,6 +143,9 @@ class PairPolishCallback(Callback):
     constraint_names : sequence of str or None
         Output names of the rows of G (``case.constraint_names``): the printed lines name
         the most violated constraint.
+    evidence : PairEvidence or None
+        The per-pair stage run once the search has terminated
+        (:class:`~slv_mdao.optimization.evidence.PairEvidence`); None: none.
     """
 
     def __init__(
@@ -160,6 +159,7 @@ class PairPolishCallback(Callback):
         inner: Callback | None = None,
         motor_ids: tuple[list[int], list[int]] | None = None,
         constraint_names=None,
+        evidence=None,
     ):
         super().__init__()
         self.at_evals = sorted(at_evals)
@@ -173,10 +173,15 @@ class PairPolishCallback(Callback):
         self.constraint_names = tuple(constraint_names) if constraint_names else None
         self.log: list[dict] = []
         self.polished: dict[tuple[int, int], float] = {}
+        self.evidence = evidence
+        self.pair_best: dict[tuple[int, int], Individual] = {}
+        self.evidence_rows: list[dict] | None = None  # the per-pair stage's, once it ran
+        self.evidence_evaluations = 0
+        self.evidence_max_points = 0
 
     # -- helpers --------------------------------------------------------------------------
     def _cap(self, algorithm) -> int:
-        """Evaluations one polish may spend.
+        """Evaluations the polish of one pair may spend.
 
         ``max_evals``, at most 6 % of the budget, and never past the budget (keeping one
         generation's worth for the GA).
@@ -195,90 +200,69 @@ class PairPolishCallback(Callback):
         algorithm.evaluator.eval(algorithm.problem, pop, algorithm=algorithm)
         return pop
 
-    def _polish(self, algorithm, ind) -> Individual | None:
-        from scipy.optimize import minimize
+    def _space(self, algorithm) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """The continuous variables SLSQP moves and their driver-scaled bounds.
 
+        A variable pinned by lower = upper (a fixed vehicle) has no gradient to take.
+        """
         problem = algorithm.problem
-        # a variable pinned by lower = upper (a fixed vehicle) has no gradient to take
         names = [
             k for k, v in problem.vars.items() if k not in MOTOR_KEYS and v.bounds[1] > v.bounds[0]
         ]
         lo = np.array([problem.vars[k].bounds[0] for k in names], dtype=float)
         hi = np.array([problem.vars[k].bounds[1] for k in names], dtype=float)
-        fixed = {k: ind.X[k] for k in problem.vars if k not in names}
-        x0 = np.array([ind.X[k] for k in names], dtype=float)
-        n0 = algorithm.evaluator.n_eval
-        cap = self._cap(algorithm)
-        cache: dict[bytes, tuple] = {}
-        best = {"ind": None}
+        return names, lo, hi
 
-        def to_x(v):
-            d = dict(fixed)
-            d.update(
-                {
-                    k: float(np.clip(val, a, b))
-                    for k, val, a, b in zip(names, v, lo, hi, strict=True)
-                }
-            )
-            return d
+    def _polish_many(
+        self,
+        algorithm,
+        fixed: list[dict],
+        starts: list[np.ndarray],
+        max_points: int | None,
+        restarts: int = 0,
+    ) -> list[tuple[Individual | None, int]]:
+        """SLSQP from each start at once (:mod:`~slv_mdao.optimization.lockstep`).
 
-        def keep(pind):
-            if best["ind"] is None or (pind.CV[0], pind.F[0]) < (
-                best["ind"].CV[0],
-                best["ind"].F[0],
-            ):
-                best["ind"] = pind
+        ``fixed[j]``: problem ``j``'s variables SLSQP does not move (the motor pair);
+        ``starts[j]``: its continuous variables (driver-scaled, by :meth:`_space`'s names).
+        Every point is evaluated through pymoo's evaluator (recorded, counted), a round
+        of all the problems as one batch; a problem that stops short starts again from
+        its best point ``restarts`` times. Returns each problem's best individual by the
+        one feasibility rule and the evaluations it spent.
+        """
+        from slv_mdao.optimization.lockstep import minimize_lockstep
 
-        def fg(v, with_grad=False):
-            key = np.asarray(v).tobytes()
-            known = cache.get(key)
-            if known is not None and (not with_grad or known[2] is not None):
-                return known
-            # the base point is evaluated once: SLSQP asks for f and g at a new point, then
-            # (if it keeps the point) for the gradient, whose differences reuse them
-            pts = [] if known is not None else [v]
-            if with_grad:
-                for j in range(len(v)):
-                    e = np.array(v, dtype=float)
-                    h = self.step * (hi[j] - lo[j])
-                    e[j] = e[j] + h if e[j] + h <= hi[j] else e[j] - h
-                    pts.append(e)
-            if algorithm.evaluator.n_eval - n0 + len(pts) > cap:
-                raise _BudgetSpentError
-            pop = list(self._evaluate(algorithm, [to_x(p) for p in pts]))
-            for p in pop:
-                keep(p)
-            if known is None:
-                f0, g0 = pop[0].F[0], -pop[0].G
-                pop = pop[1:]
-            else:
-                f0, g0 = known[0], known[1]
-            jf = jg = None
-            if with_grad:
-                jf = np.empty(len(v))
-                jg = np.empty((len(g0), len(v)))
-                for j in range(len(v)):
-                    dx = pts[-len(v) + j][j] - v[j]
-                    jf[j] = (pop[j].F[0] - f0) / dx
-                    jg[:, j] = (-pop[j].G - g0) / dx
-            cache[key] = (f0, g0, (jf, jg) if with_grad else None)
-            return cache[key]
+        names, lo, hi = self._space(algorithm)
+        span = hi - lo
+        best: list[Individual | None] = [None] * len(starts)
 
-        try:
-            minimize(
-                lambda v: fg(v)[0],
-                x0,
-                jac=lambda v: fg(v, True)[2][0],
-                bounds=list(zip(lo, hi, strict=True)),
-                method="SLSQP",
-                constraints=[
-                    {"type": "ineq", "fun": lambda v: fg(v)[1], "jac": lambda v: fg(v, True)[2][1]}
-                ],
-                options={"maxiter": 200, "ftol": 1e-9},
-            )
-        except _BudgetSpentError:
-            pass
-        return best["ind"]
+        def evaluate(points):
+            X = []
+            for j, v in points:
+                d = dict(fixed[j])
+                d.update(zip(names, np.clip(lo + span * v, lo, hi).tolist(), strict=True))
+                X.append(d)
+            pop = self._evaluate(algorithm, X)
+            out = []
+            for (j, _), ind in zip(points, pop, strict=True):
+                b = best[j]
+                if b is None or (ind.CV[0], ind.F[0]) < (b.CV[0], b.F[0]):
+                    best[j] = ind
+                out.append((float(ind.F[0]), np.asarray(ind.G, dtype=float)))
+            return out
+
+        x0 = [np.clip((np.asarray(s, dtype=float) - lo) / span, 0.0, 1.0) for s in starts]
+        res = minimize_lockstep(
+            evaluate,
+            x0,
+            maxiter=200,
+            ftol=1e-9,
+            step=self.step,
+            max_points=max_points,
+            restarts=restarts,
+        )
+        self.last_results = res  # each problem's SLSQP outcome (iterations, message)
+        return [(best[j], r.evaluations) for j, r in enumerate(res)]
 
     def _worst(self, ind) -> list | None:
         """``[constraint output, g]`` of an individual's most violated constraint, or None."""
@@ -290,10 +274,63 @@ class PairPolishCallback(Callback):
         return [self.constraint_names[k], float(G[k] + FEASIBILITY_TOL)]
 
     # -- pymoo hook -----------------------------------------------------------------------
+    def _track(self, individuals) -> None:
+        """The best individual of each pair met so far (the one feasibility rule)."""
+        for ind in individuals:
+            pair = pair_of(ind.X)
+            b = self.pair_best.get(pair)
+            if b is None or (ind.CV[0], ind.F[0]) < (b.CV[0], b.F[0]):
+                self.pair_best[pair] = ind
+
     def notify(self, algorithm) -> None:
-        """After each generation: polish the leading pairs when one is due."""
+        """After each generation: polish the leading pairs when one is due.
+
+        After the last one, the per-pair stage (``evidence``) accounts for every pair.
+        """
         if self.inner is not None:
             self.inner.notify(algorithm)
+        self._polish_due(algorithm)
+        self._track(algorithm.pop)
+        if self.evidence is not None and algorithm.termination.has_terminated():
+            self._run_evidence(algorithm)
+
+    def _run_evidence(self, algorithm) -> None:
+        """The per-pair stage, once; its best designs rejoin the population."""
+        ev, self.evidence = self.evidence, None
+        space = self._space(algorithm)
+        problem = algorithm.problem
+        pinned = {
+            k: v.bounds[0]
+            for k, v in problem.vars.items()
+            if k not in MOTOR_KEYS and k not in space[0]
+        }
+        stream = getattr(self.inner, "stream", None)
+        ref = getattr(self.inner, "objective_ref", 1.0)
+        n0 = algorithm.evaluator.n_eval
+        new = ev.run(
+            lambda fixed, starts, cap, restarts: self._polish_many(
+                algorithm, fixed, starts, cap, restarts
+            ),
+            space,
+            MOTOR_KEYS,
+            pinned,
+            self.pair_best,
+            ref,
+            getattr(self.inner, "objective_units", None),
+            self._worst,
+        )
+        self.evidence_rows = ev.rows
+        self.evidence_max_points = ev.max_points
+        self.evidence_evaluations = int(algorithm.evaluator.n_eval - n0)
+        self._track(new)
+        if stream is not None:
+            for row in ev.rows:
+                print(f"  evidence {format_evidence(row)}", file=stream, flush=True)
+        if new:
+            algorithm.pop = Population.merge(algorithm.pop, Population.create(*new))
+
+    def _polish_due(self, algorithm) -> None:
+        """Polish the leading pairs when a polish is due."""
         n_eval = algorithm.evaluator.n_eval
         due = [a for a in self.at_evals if a <= n_eval]
         if not due:
@@ -316,11 +353,23 @@ class PairPolishCallback(Callback):
             if len(leaders) == self.n_pairs:
                 break
         new = []
-        for pair, i in leaders.items():
-            if self._cap(algorithm) < 3 * (len(algorithm.problem.vars) - 1):
-                break  # not enough budget left for a few SLSQP iterations
-            n0 = algorithm.evaluator.n_eval
-            polished = self._polish(algorithm, pop[i])
+        names = self._space(algorithm)[0]
+        n_vars = len(names)
+        per = self._cap(algorithm)  # what one pair's polish may spend
+        left = per
+        if self.budget is not None:  # the pairs share what the budget has left
+            left = self.budget - algorithm.evaluator.n_eval - len(algorithm.pop)
+        fit = min(len(leaders), max(left, 0) // max(3 * n_vars, 1))
+        leaders = dict(list(leaders.items())[:fit])  # a few SLSQP iterations each, at least
+        per = min(per, left // max(fit, 1))
+        if leaders:
+            items = list(leaders.items())
+            fixed = [{k: pop[i].X[k] for k in pop[i].X if k not in names} for _, i in items]
+            starts = [np.array([pop[i].X[k] for k in names], dtype=float) for _, i in items]
+            outcomes = self._polish_many(algorithm, fixed, starts, per)
+        else:
+            items, outcomes = [], []
+        for (pair, i), (polished, spent) in zip(items, outcomes, strict=True):
             row = {
                 "generation": int(algorithm.n_gen),
                 "pair": pair,
@@ -328,7 +377,7 @@ class PairPolishCallback(Callback):
                 "start_CV": float(pop[i].CV[0]),
                 "end_F": float(polished.F[0]) if polished is not None else None,
                 "end_CV": float(polished.CV[0]) if polished is not None else None,
-                "evaluations": int(algorithm.evaluator.n_eval - n0),
+                "evaluations": int(spent),
             }
             if self.motor_ids is not None:
                 row["motors"] = [int(self.motor_ids[k][pair[k]]) for k in range(2)]
@@ -353,6 +402,22 @@ class PairPolishCallback(Callback):
         if new:  # replace the worst members (the population is sorted by survival)
             keep = len(pop) - len(new)
             algorithm.pop = Population.merge(pop[order[:keep]], Population.create(*new))
+
+
+def format_evidence(row: dict) -> str:
+    """One line of the evidence table.
+
+    ``motors 12 + 23: feasible at 22,491.3 kg (best of 3 starts); 1,234 evaluations``, or
+    ``motors 14 + 27: proven infeasible: ideal Delta-v at most ...``.
+    """
+    from slv_mdao.optimization.evidence import FEASIBLE, INFEASIBLE
+
+    m = row["motors"]
+    text = row["reason"]
+    if row["status"] not in (FEASIBLE, INFEASIBLE):
+        text = f"{row['status']}: {text}"
+    spent = row.get("evaluations", 0)
+    return f"motors {m[0]} + {m[1]}: {text}" + (f"; {spent:,} evaluations" if spent else "")
 
 
 def _state(F: float, CV: float, worst, ref: float, units: str | None) -> str:

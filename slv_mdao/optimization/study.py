@@ -76,6 +76,7 @@ from slv_mdao.optimization.run import (
     check_objective,
     check_resources,
     estimate_run,
+    evidence_pairs,
     format_duration,
 )
 from slv_mdao.optimization.runfolder import (
@@ -329,7 +330,7 @@ def estimate_study(
 ) -> ResourceEstimate:
     """The resources of a study: ``n_points`` runs of the case's GA over the processes."""
     opt = case.optimizer
-    one = estimate_run(opt.pop_size, opt.generations, record)
+    one = estimate_run(opt.pop_size, opt.generations, record, evidence_pairs(case))
     procs = max(1, min(workers if parallel.world() is None else parallel.size(), n_points))
     cores = max(1, min(procs, os.cpu_count() or 1))
     return ResourceEstimate(

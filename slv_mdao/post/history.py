@@ -36,6 +36,7 @@ import math
 import os
 from collections import Counter
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -94,14 +95,14 @@ class EvaluatedCase:
     objective: float
     constraints: dict[str, float]
 
-    @property
+    @cached_property  # a report asks a case several times; the case does not change
     def violation(self) -> float:
         """Total violation by the one rule; ``inf`` for a failed evaluation."""
         if not self.success or not math.isfinite(self.objective):
             return math.inf
         return violation(self.constraints)
 
-    @property
+    @cached_property
     def feasible(self) -> bool:
         """True when the evaluation succeeded and every constraint is satisfied (one rule)."""
         return self.success and math.isfinite(self.objective) and is_feasible(self.constraints)

@@ -208,6 +208,33 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return out
 
 
+def evidence_section(result: dict[str, Any]) -> list[str]:
+    """The per-pair stage's table: every motor pair, its status and the gap to the best."""
+    rows = []
+    for r in result["evidence"]:
+        gap = r.get("gap")
+        rows.append(
+            [
+                f"{r['motors'][0]} + {r['motors'][1]}",
+                r["status"],
+                r["reason"],
+                f"{100 * gap:+.2f} %" if isinstance(gap, (int, float)) else "",
+                f"{r.get('evaluations', 0):,}",
+            ]
+        )
+    return [
+        "## Evidence: every motor pair",
+        "",
+        f"{result.get('evidence_headline', '')}. A pair is *proven infeasible* by a bound "
+        "that no trajectory can beat, *bounded out* when its gross-mass floor is above the "
+        "incumbent, or optimized by SLSQP from several starts: *feasible* at its best, or "
+        "*infeasible from all starts* (its own optimum, not a proof).",
+        "",
+        *_table(["motors", "status", "why", "gap to the best", "evaluations"], rows),
+        "",
+    ]
+
+
 def _run_statistics(run: RunHistory) -> list[str]:
     r = run.result
     gens = run.generations()
@@ -407,6 +434,8 @@ def _write_files(
         res, ts = results_of(prob, run.case), timeseries_of(prob)
         figures.update(_design_figures(run, best, feasible, res, ts, vehicle_geometry(prob)))
         lines += _design_sections(run, best, feasible, prob, res, ts)
+    if run.result is not None and run.result.get("evidence"):
+        lines += evidence_section(run.result)
     figures["convergence"] = plot_convergence(run)
     figures["motor_pairs"] = plot_motor_pairs(run)
     figures["design_space"] = plot_design_space(run)

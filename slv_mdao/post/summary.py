@@ -93,6 +93,11 @@ def format_summary(result: dict[str, Any], case: Case) -> str:
         f"failed: {sum(result['failed_evaluations'].values())}",
         f"run folder: {result.get('out_dir', '')}",
     ]
+    if result.get("evidence_headline"):
+        lines.append(
+            f"{result['evidence_headline']} ({result['evidence_evaluations']:,} of the "
+            "evaluations in the per-pair stage)"
+        )
     best = result["best"]
     if best is None:
         lines.append(no_feasible_line(result))

@@ -197,7 +197,9 @@ def test_the_paper_models_metadata_is_far_below_the_cap(base_run):
             total += sum(len(zlib.decompress(b)) for b in row if b is not None)
     conn.close()
     assert 0.1e6 < total < 1e6 < adapter.MAX_INFLATED_METADATA_B / 50
-    assert len(adapter.read_driver_cases(base_run / RECORDER_FILE)) == 21  # read as before
+    # read as before: the initial point, the search's and the per-pair stage's cases
+    n = json.loads((base_run / RESULT_FILE).read_text())["evaluations"]
+    assert len(adapter.read_driver_cases(base_run / RECORDER_FILE)) == n > 21
 
 
 def test_inflate_bounded_counts_in_chunks_without_keeping_them(bomb):
