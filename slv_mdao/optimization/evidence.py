@@ -48,24 +48,16 @@ EVIDENCE_STARTS = 2
 EVIDENCE_START_EVALUATIONS = 1200
 #: The fewest evaluations of a start, at any budget: three SLSQP iterations of 13 variables.
 EVIDENCE_MIN_START_EVALUATIONS = 42
-#: A start's evaluations are the search's budget over this, capped at
-#: :data:`EVIDENCE_START_EVALUATIONS`: a quick search gets a quick stage (a screening).
-EVIDENCE_BUDGET_DIVISOR = 4
 
 
 def start_evaluations(budget: int) -> int:
     """Evaluations one start of the per-pair stage may spend after a search of ``budget``.
 
-    ``budget / 4`` between :data:`EVIDENCE_MIN_START_EVALUATIONS` and
-    :data:`EVIDENCE_START_EVALUATIONS`: the full stage from a budget of 4,800 on (the
+    The budget itself between :data:`EVIDENCE_MIN_START_EVALUATIONS` and
+    :data:`EVIDENCE_START_EVALUATIONS`: the full stage from a budget of 1,200 on (the
     shipped cases' 20,000 included); below it the stage is a screening.
     """
-    return int(
-        min(
-            EVIDENCE_START_EVALUATIONS,
-            max(EVIDENCE_MIN_START_EVALUATIONS, budget // EVIDENCE_BUDGET_DIVISOR),
-        )
-    )
+    return int(min(EVIDENCE_START_EVALUATIONS, max(EVIDENCE_MIN_START_EVALUATIONS, budget)))
 
 
 def evidence_evaluations(pairs: int, budget: int, n_starts: int = EVIDENCE_STARTS) -> int:
@@ -257,10 +249,10 @@ def evidence_headline(rows: list[dict[str, Any]], n_pairs: int, max_points: int)
     if len(rows) < n_pairs or n_pairs == 0:
         return f"evidence for {len(rows)} of {n_pairs} pairs: {parts}"
     if max_points < EVIDENCE_START_EVALUATIONS:
-        full = EVIDENCE_START_EVALUATIONS * EVIDENCE_BUDGET_DIVISOR
         return (
             f"screened {n_pairs} pairs, not a certificate (the per-pair stage at {max_points:,}"
-            f" evaluations a start, a certificate's {EVIDENCE_START_EVALUATIONS:,} from a "
-            f"budget of {full:,} on): {parts}"
+            f" evaluations a start, below a certificate's {EVIDENCE_START_EVALUATIONS:,}: the "
+            f"search's budget of --pop x --gen, at least {EVIDENCE_START_EVALUATIONS:,}, gives "
+            f"a certificate): {parts}"
         )
     return f"certified among {n_pairs} pairs: {parts}"

@@ -248,7 +248,9 @@ class PairPolishCallback(Callback):
                 b = best[j]
                 if b is None or (ind.CV[0], ind.F[0]) < (b.CV[0], b.F[0]):
                     best[j] = ind
-                out.append((float(ind.F[0]), np.asarray(ind.G, dtype=float)))
+                # pymoo's G is g - FEASIBILITY_TOL: SLSQP aims at g <= 0 itself, so that its
+                # optimum does not ride the tolerance of the one rule
+                out.append((float(ind.F[0]), np.asarray(ind.G, dtype=float) + FEASIBILITY_TOL))
             return out
 
         x0 = [np.clip((np.asarray(s, dtype=float) - lo) / span, 0.0, 1.0) for s in starts]
@@ -260,6 +262,7 @@ class PairPolishCallback(Callback):
             step=self.step,
             max_points=max_points,
             restarts=restarts,
+            tol=FEASIBILITY_TOL,
         )
         self.last_results = res  # each problem's SLSQP outcome (iterations, message)
         return [(best[j], r.evaluations) for j, r in enumerate(res)]

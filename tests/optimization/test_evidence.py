@@ -113,5 +113,6 @@ def test_headline_says_certified_only_at_full_strength():
 
 def test_start_evaluations_follow_the_budget():
     assert start_evaluations(20_000) == EVIDENCE_START_EVALUATIONS
-    assert start_evaluations(600) == 150
+    assert start_evaluations(600) == 600
+    assert start_evaluations(1200) == EVIDENCE_START_EVALUATIONS
     assert start_evaluations(30) == 42
