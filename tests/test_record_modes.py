@@ -45,8 +45,10 @@ from slv_mdao.post.history import load_run
 from slv_mdao.testing import PAPER_CASE
 
 EXE = str(Path(sys.executable).with_name("slv-mdao"))
-#: PairNichingGA 10 x 80 with this seed finds feasible designs (and improves many times)
-FLAGS = ["--pop", "10", "--gen", "80", "--seed", "4", "--quiet", "--no-report"]
+#: PairNichingGA 10 x 80 with this seed finds feasible designs (and improves many times);
+#: the per-pair stage after it records as the search does (tests/test_search.py)
+FLAGS = ["--pop", "10", "--gen", "80", "--seed", "4", "--evidence", "none", "--quiet"]
+FLAGS += ["--no-report"]
 #: result.json fields that depend on the clock, the command line or the folder
 VOLATILE = {"wall_time_s", "time_per_evaluation_ms", "recorder", "command", "stopped_by"}
 

@@ -49,7 +49,7 @@ def test_fills_with_best_when_few_pairs():
 @pytest.mark.slow  # a whole run (20-30 s on two loaded cores): CI's slow selection
 def test_pair_niching_run_respects_budget_and_records_every_case(paper_case, tmp_path):
     res = optimize(
-        paper_case,
+        paper_case.with_settings(evidence="none"),  # the search's own budget
         pop_size=20,
         generations=100,
         seed=2,
@@ -57,8 +57,8 @@ def test_pair_niching_run_respects_budget_and_records_every_case(paper_case, tmp
         algorithm="PairNichingGA",
         progress=False,
     )
-    # + the initial and the final re-evaluation, and the per-pair stage after the search
-    assert res["evaluations"] - res["evidence_evaluations"] <= 20 * 100 + 2
+    assert res["evaluations"] <= 20 * 100 + 2  # + the initial and the final re-evaluation
+    assert "evidence" not in res
     cr = om.CaseReader(res["recorder"])
     assert len(cr.list_cases("driver", out_stream=None)) == res["evaluations"]
     assert res["best"] is not None, "the polish makes a feasible design within 2000 evaluations"
@@ -79,9 +79,11 @@ def test_catalog_infeasible_pairs_get_no_niche():
 
 
 def test_pair_niching_same_seed_same_result(paper_case, tmp_path):
+    # four pairs: the per-pair stage (lockstep SLSQP) is part of the same result
+    case = paper_case.with_candidates(stage1_motor=[12, 13], stage2_motor=[22, 23])
     runs = [
         optimize(
-            paper_case,
+            case,
             pop_size=12,
             generations=30,
             seed=5,
@@ -93,13 +95,14 @@ def test_pair_niching_same_seed_same_result(paper_case, tmp_path):
     ]
     assert runs[0]["final_point"]["design"] == runs[1]["final_point"]["design"]
     assert runs[0]["evaluations"] == runs[1]["evaluations"]
+    assert runs[0]["evidence"] == runs[1]["evidence"] and len(runs[0]["evidence"]) == 4
 
 
 def test_polish_log_in_result(paper_case, tmp_path):
     import json
 
     optimize(
-        paper_case,
+        paper_case.with_settings(evidence="none"),  # the polish alone
         pop_size=20,
         generations=60,
         seed=4,
@@ -141,7 +144,7 @@ def test_the_polish_leaves_pinned_variables_alone(paper_case, tmp_path):
         assert res["final_point"]["design"][name] == design["design"][name]
 
 
-def test_the_per_pair_stage_accounts_for_every_pair(paper_case, tmp_path):
+def test_the_per_pair_stage_accounts_for_every_pair(paper_case, tmp_path, capsys):
     """Every pair gets a row: proven infeasible by a bound, or optimized; all recorded."""
     import json
 
@@ -155,8 +158,11 @@ def test_the_per_pair_stage_accounts_for_every_pair(paper_case, tmp_path):
         seed=3,
         out_dir=tmp_path / "e",
         algorithm="PairNichingGA",
-        progress=False,
+        progress=True,
     )
+    printed = [ln.strip() for ln in capsys.readouterr().err.splitlines() if "evidence" in ln]
+    assert len(printed) == 3
+    assert any(ln.startswith("evidence motors 12 + 21: proven infeasible: C8") for ln in printed)
     rows = {tuple(r["motors"]): r for r in res["evidence"]}
     assert set(rows) == {(12, 21), (12, 22), (12, 23)}
     assert rows[(12, 21)]["status"] == PROVEN_INFEASIBLE  # C8: motor 21 is wider than 12

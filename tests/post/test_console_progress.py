@@ -83,7 +83,9 @@ def polished_run(paper_case, tmp_path_factory):
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
         optimize(
-            paper_case,
+            paper_case.with_settings(
+                evidence="none"
+            ),  # the polish lines (the stage's: test_search)
             pop_size=20,
             generations=35,
             out_dir=out,
