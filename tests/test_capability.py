@@ -15,10 +15,14 @@ from slv_mdao.testing import PAPER_CASE
 
 @pytest.fixture(scope="module")
 def converged_run(tmp_path_factory):
-    """A run of the paper's pair to its optimum: 4,000 evaluations, four SLSQP polishes.
+    """A run of the paper's pair near its optimum: 4,000 evaluations, four SLSQP polishes.
 
     The payload at the run's orbit equals the run's payload only for a run at its optimum
-    (a vehicle with a third stage larger than needed carries more), hence the budget.
+    (a vehicle with a third stage larger than needed carries more), hence the budget. The
+    search alone (no per-pair stage): the stage's SLSQP ends on the pair's exact optimum,
+    whose active limits pin the fixed vehicle's payload; from there SLSQP found no payload
+    at 550 km from any start tried (warm, the run's ascent, Latin-hypercube points), which
+    these tests of the chart's mechanics do not ask about.
     """
     tmp = tmp_path_factory.mktemp("capability")
     text = PAPER_CASE.read_text().replace(
@@ -31,7 +35,12 @@ def converged_run(tmp_path_factory):
     case_file.write_text(text)
     out = tmp / "run"
     res = optimize(
-        load_case(case_file), pop_size=10, generations=400, seed=2, out_dir=out, progress=False
+        load_case(case_file).with_settings(evidence="none"),
+        pop_size=10,
+        generations=400,
+        seed=2,
+        out_dir=out,
+        progress=False,
     )
     assert res["best"] is not None
     return out, res
@@ -92,13 +101,14 @@ def test_bad_capability_input_is_refused(refused, converged_run, tmp_path):
 
 @pytest.mark.slow
 def test_an_ascent_variable_held_by_its_bound_is_flagged(converged_run, tmp_path, capsys):
-    """A window of coast2_time 30-31 s past the run's optimum: the payload's optimum sits on
-    the window's lower end, which the chart flags (a bound, not a constraint, holds it)."""
+    """A window of coast2_time 20-21 s past the run's optimum: the payload's optimum sits on
+    the window's lower end, which the chart flags (a bound, not a constraint, holds it).
+    (30 s past it the kick no longer reaches the flight-path window with any payload.)"""
     run_dir, res = converged_run
     x = res["best"]["design"]["coast2_time"]
     out = tmp_path / "chart"
     argv = ["capability", str(run_dir), "--vary=orbit_altitude=600e3", "--workers=1"]
-    argv += [f"--bounds=coast2_time={x + 30.0}:{x + 31.0}", "--out", str(out)]
+    argv += [f"--bounds=coast2_time={x + 20.0}:{x + 21.0}", "--out", str(out)]
     assert main(argv) == 0
     (row,) = json.loads((out / CAPABILITY_JSON).read_text())["rows"]
     assert row["feasible"], row["reason"]
