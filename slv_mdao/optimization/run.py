@@ -105,6 +105,9 @@ class ProgressCallback(Callback):
     objective_units : str or None
         Units of the objective (the model's; ``optimize`` sets them once the model is
         built).
+    stage_evaluations : int
+        The most evaluations of PairNichingGA's per-pair stage after the search (0: none):
+        the ETA adds the time they take at most, at the same rate, as a bound of its own.
     """
 
     def __init__(
@@ -115,6 +118,7 @@ class ProgressCallback(Callback):
         budget: int | None = None,
         after_s: float = 0.0,
         objective_units: str | None = None,
+        stage_evaluations: int = 0,
     ) -> None:
         super().__init__()
         self.stream = stream
@@ -123,6 +127,7 @@ class ProgressCallback(Callback):
         self.objective_ref = objective_ref
         self.after_s = max(float(after_s), 0.0)
         self.objective_units = objective_units
+        self.stage_evaluations = max(int(stage_evaluations), 0)
         self.history: list[dict[str, float]] = []
         self.t0 = time.perf_counter()
 
@@ -132,14 +137,18 @@ class ProgressCallback(Callback):
         The rate is that of the generations after the first: their wall time over their
         evaluations.
         """
-        if not self.budget or len(self.history) < 2:
+        rate = self.rate()
+        if not self.budget or rate is None:
+            return None
+        return rate * max(self.budget - self.history[-1]["evaluations"], 0) + self.after_s
+
+    def rate(self) -> float | None:
+        """Seconds per evaluation of the generations after the first (None before gen 2)."""
+        if len(self.history) < 2:
             return None
         first, last = self.history[0], self.history[-1]
         done = last["evaluations"] - first["evaluations"]
-        if done <= 0:
-            return None
-        rate = (last["wall_s"] - first["wall_s"]) / done
-        return rate * max(self.budget - last["evaluations"], 0) + self.after_s
+        return (last["wall_s"] - first["wall_s"]) / done if done > 0 else None
 
     def notify(self, algorithm) -> None:
         """Record (and print) one generation's statistics."""
@@ -172,6 +181,9 @@ class ProgressCallback(Callback):
                 eta = "  ETA " + format_duration(left)
                 if self.after_s > 0:
                     eta += " incl. report"
+                if self.stage_evaluations:
+                    most = format_duration(self.rate() * self.stage_evaluations)
+                    eta += f", then the per-pair stage (at most {most})"
             elif b and len(self.history) == 1:
                 eta = "  ETA from gen 2 (gen 1 includes the start-up)"
             print(
@@ -917,6 +929,8 @@ def _run_ga(
         opt.algorithm,
     )
     rec_path = out / RECORDER_FILE
+    from slv_mdao.optimization.evidence import evidence_evaluations
+
     budget = evaluation_budget(pop_size, generations)
     obj_name = objective_output(case)
     root = parallel.is_root()  # under MPI only rank 0 writes the folder and prints
@@ -952,6 +966,7 @@ def _run_ga(
         objective_ref=OBJECTIVE_REF.get(obj_name, 1.0),
         budget=budget,
         after_s=report_s,
+        stage_evaluations=evidence_evaluations(evidence_pairs(case), budget),
     )
     driver = make_driver(case, pop_size, generations, seed, algorithm, callback)
     driver.stop = stop

@@ -61,6 +61,22 @@ def test_eta_leaves_out_the_start_up_and_includes_the_report(monkeypatch, capsys
     assert cb.eta() == pytest.approx(7.0)
 
 
+def test_eta_bounds_the_per_pair_stage_apart(monkeypatch, capsys):
+    clock = {"t": 0.0}
+    monkeypatch.setattr(run_module.time, "perf_counter", lambda: clock["t"])
+    import sys
+
+    # at most 3,000 evaluations after the search, at the search's 10 ms each: 30 s
+    cb = ProgressCallback(stream=sys.stderr, budget=1000, after_s=12.0, stage_evaluations=3000)
+    alg = _Algorithm(100)
+    for gen, t in ((1, 40.0), (2, 41.0)):
+        clock["t"] = t
+        alg.n_gen, alg.evaluator.n_eval = gen, 100 * gen
+        cb(alg)
+    line = capsys.readouterr().err.splitlines()[1]
+    assert line.endswith("ETA 20s incl. report, then the per-pair stage (at most 30s)"), line
+
+
 def test_report_figures_are_the_ones_written(small_run_dir, tmp_path, paper_case):
     run = tmp_path / "run"
     shutil.copytree(small_run_dir, run)
