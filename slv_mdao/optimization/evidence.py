@@ -40,6 +40,8 @@ BOUNDED_OUT = "bounded out"
 FEASIBLE = "feasible"
 #: Status of an optimized pair whose starts all ended infeasible.
 INFEASIBLE = "infeasible from all starts"
+#: Every status a row of the stage can have (``result.json``'s ``evidence``).
+EVIDENCE_STATUSES = (PROVEN_INFEASIBLE, BOUNDED_OUT, FEASIBLE, INFEASIBLE)
 
 #: Latin-hypercube starts per optimized pair (beside the GA's best design of the pair).
 EVIDENCE_STARTS = 2
@@ -118,7 +120,8 @@ class PairEvidence:
         self.n_starts = n_starts
         self.max_points = max_points
         self.rows: list[dict[str, Any]] = []
-        self.evaluations = 0
+        self.evaluations = 0  # the stage's evaluations, every start's
+        self.done = False  # the stage ran (once, after the search)
 
     def run(
         self,
@@ -219,6 +222,7 @@ class PairEvidence:
             if r.get("status") == FEASIBLE and best is not None:
                 r["gap"] = (r["objective"] - best) / abs(best) if best else math.nan
         self.rows = list(rows.values())
+        self.done = True
         return list(best_of.values())
 
     @staticmethod

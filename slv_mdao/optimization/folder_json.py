@@ -52,6 +52,7 @@ from slv_mdao.names import (
     RUN_FILE,
     STUDY_JSON,
 )
+from slv_mdao.optimization.evidence import EVIDENCE_STATUSES
 
 MiB = 2**20
 #: The largest file of each kind that is read. The bounds are ten times the largest file
@@ -469,6 +470,21 @@ def _history_in_order(result: dict[str, Any], field: str) -> None:
             )
 
 
+#: A row of the per-pair stage (``result.json``'s ``evidence``): the pair, its status and
+#: why, and what the report shows of it.
+EVIDENCE_ROW = Obj(
+    {"motors": PAIR, "status": Str(EVIDENCE_STATUSES), "reason": TEXT},
+    {
+        "gap": Maybe(NUM),
+        "objective": Maybe(NUM),
+        "evaluations": COUNT,
+        "starts": COUNT,
+        "gross_mass_floor_kg": Maybe(NUM),
+        "bound": MapOf(OneOf(Maybe(NUM), TEXT)),
+        "most_violated": Maybe(Arr(OneOf(NUM, TEXT), 2, 2)),
+    },
+)
+
 #: ``result.json`` of ``optimize`` (and of ``optimize --objectives``: its front).
 RESULT_SCHEMA = Obj(
     {"best": Maybe(BEST)},
@@ -487,6 +503,11 @@ RESULT_SCHEMA = Obj(
         "margins": MapOf(NUM),
         "history": Arr(Obj({"evaluations": COUNT}, {"generation": COUNT})),
         "polish": Arr(MapOf(Anything())),
+        "evidence": Arr(EVIDENCE_ROW),
+        "evidence_headline": TEXT,
+        "evidence_evaluations": COUNT,
+        "evidence_start_evaluations": COUNT,
+        "certified": Bool(),
         "paper_reference": MapOf(NUM),
         # a multi-objective run
         "kind": SHORT,

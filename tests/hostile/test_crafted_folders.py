@@ -336,6 +336,13 @@ FIELDS = [
     ("pop_size_string", "result", "report", _set("pop_size", "10"), "'pop_size'"),
     ("failed_evaluations_text", "result", "report",
      _set("failed_evaluations", {"analysis_error": "x"}), "failed_evaluations.analysis_error"),
+    ("evidence_object", "result", "report", _set("evidence", {}), "'evidence'"),
+    ("evidence_status_unknown", "result", "report", _set("evidence.0.status", "certain"),
+     "evidence[0].status"),
+    ("evidence_row_without_motors", "result", "report", _set("evidence.0.motors", _DELETE),
+     "evidence[0].motors", "missing"),
+    ("evidence_evaluations_text", "result", "report", _set("evidence.0.evaluations", "many"),
+     "evidence[0].evaluations"),
     # run.json of a run
     ("kind_unknown", "run", "report", _set("command_kind", "rm -rf"), "'command_kind'"),
     ("kind_missing", "run", "capability", _set("command_kind", _DELETE), "'command_kind'",
