@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -72,7 +72,6 @@ class LocalResult:
     iterations: int = 0
     converged: bool = False
     message: str = ""
-    trace: list[float] = field(default_factory=list, repr=False)
 
 
 def _key(f: float, g: np.ndarray, tol: float) -> tuple[float, float]:

@@ -1132,15 +1132,14 @@ def _result(
         ],
         "paper_reference": case.paper_reference,
     }
-    cb = driver.run_settings.get("callback")
-    rows = getattr(cb, "evidence_rows", None)
-    if rows is not None:  # PairNichingGA's per-pair stage
+    stage = getattr(driver.run_settings.get("callback"), "evidence", None)
+    if stage is not None and stage.done:  # PairNichingGA's per-pair stage
         from slv_mdao.optimization.evidence import evidence_certified, evidence_headline
 
         n_pairs = len(case.candidates["stage1_motor"]) * len(case.candidates["stage2_motor"])
+        rows, cap = stage.rows, stage.max_points
         result["evidence"] = rows
-        result["evidence_evaluations"] = cb.evidence_evaluations
-        cap = cb.evidence_max_points
+        result["evidence_evaluations"] = stage.evaluations
         result["evidence_start_evaluations"] = cap
         result["evidence_headline"] = evidence_headline(rows, n_pairs, cap)
         result["certified"] = evidence_certified(rows, n_pairs, cap)

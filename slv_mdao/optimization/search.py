@@ -145,7 +145,8 @@ class PairPolishCallback(Callback):
         the most violated constraint.
     evidence : PairEvidence or None
         The per-pair stage run once the search has terminated
-        (:class:`~slv_mdao.optimization.evidence.PairEvidence`); None: none.
+        (:class:`~slv_mdao.optimization.evidence.PairEvidence`; its ``rows`` once ``done``);
+        None: none.
     """
 
     def __init__(
@@ -175,9 +176,6 @@ class PairPolishCallback(Callback):
         self.polished: dict[tuple[int, int], float] = {}
         self.evidence = evidence
         self.pair_best: dict[tuple[int, int], Individual] = {}
-        self.evidence_rows: list[dict] | None = None  # the per-pair stage's, once it ran
-        self.evidence_evaluations = 0
-        self.evidence_max_points = 0
 
     # -- helpers --------------------------------------------------------------------------
     def _cap(self, algorithm) -> int:
@@ -264,7 +262,6 @@ class PairPolishCallback(Callback):
             restarts=restarts,
             tol=FEASIBILITY_TOL,
         )
-        self.last_results = res  # each problem's SLSQP outcome (iterations, message)
         return [(best[j], r.evaluations) for j, r in enumerate(res)]
 
     def _worst(self, ind) -> list | None:
@@ -294,12 +291,13 @@ class PairPolishCallback(Callback):
             self.inner.notify(algorithm)
         self._polish_due(algorithm)
         self._track(algorithm.pop)
-        if self.evidence is not None and algorithm.termination.has_terminated():
+        ev = self.evidence
+        if ev is not None and not ev.done and algorithm.termination.has_terminated():
             self._run_evidence(algorithm)
 
     def _run_evidence(self, algorithm) -> None:
         """The per-pair stage, once; its best designs rejoin the population."""
-        ev, self.evidence = self.evidence, None
+        ev = self.evidence
         space = self._space(algorithm)
         problem = algorithm.problem
         pinned = {
@@ -309,7 +307,6 @@ class PairPolishCallback(Callback):
         }
         stream = getattr(self.inner, "stream", None)
         ref = getattr(self.inner, "objective_ref", 1.0)
-        n0 = algorithm.evaluator.n_eval
         new = ev.run(
             lambda fixed, starts, cap, restarts: self._polish_many(
                 algorithm, fixed, starts, cap, restarts
@@ -322,9 +319,6 @@ class PairPolishCallback(Callback):
             getattr(self.inner, "objective_units", None),
             self._worst,
         )
-        self.evidence_rows = ev.rows
-        self.evidence_max_points = ev.max_points
-        self.evidence_evaluations = int(algorithm.evaluator.n_eval - n0)
         self._track(new)
         if stream is not None:
             for row in ev.rows:
