@@ -7,7 +7,7 @@ import pytest
 
 from slv_mdao.case import load_case
 from slv_mdao.cli.main import main
-from slv_mdao.names import CAPABILITY_CSV, CAPABILITY_FIGURE, CAPABILITY_JSON
+from slv_mdao.names import CAPABILITY_CSV, CAPABILITY_FIGURE, CAPABILITY_JSON, MOTOR_SLOTS
 from slv_mdao.optimization.capability import STAGE3_VARIABLES, fixed_vehicle
 from slv_mdao.optimization.run import optimize
 from slv_mdao.testing import PAPER_CASE
@@ -172,3 +172,65 @@ def test_a_chart_that_falls_is_left_alone():
     rows = [_row(400e3, 120.0), _row(600e3, 100.0), _row(800e3, 0.0, feasible=False)]
     falling_with_altitude(rows, lambda low, high: pytest.fail("nothing to re-solve"))
     assert all(r["monotonic"] for r in rows)
+
+
+def _c3(case, design, payload):
+    from slv_mdao.model.problem import build_problem
+
+    c = case.with_overrides(
+        {n: repr(float(design[n])) for n in case.variables if n not in MOTOR_SLOTS}
+        | {"payload_mass": repr(payload)}
+    )
+    prob = build_problem(c, fixed_motors=True)
+    prob.run_model()
+    return float(prob.get_val("c03_axial_load")[0])
+
+
+def test_the_axial_load_floors_the_payload_whatever_the_ascent(paper_case):
+    """C3 is the payload's floor: g_C3 = 0 there, > 0 below, < 0 above, for any ascent.
+
+    Before: a chart of the minimum-mass vehicle printed "none" above its own orbit with no
+    reason (the tightest constraints of the last SLSQP point were C7, C2, C1).
+    """
+    from slv_mdao.optimization.capability import payload_floor
+
+    design = {n: v.initial for n, v in paper_case.variables.items()}
+    design.update(stage1_motor=12, stage2_motor=23, motor_length=0.95)
+    floor = payload_floor(paper_case, design, upper=1000.0)
+    assert floor["constraint"] == "C3" and floor["limit"] == 14.0
+    m = floor["payload_kg"]
+    assert 1.0 < m < 1000.0
+    assert abs(_c3(paper_case, design, m)) < 1e-5
+    assert _c3(paper_case, design, m - 1.0) > 0.0 > _c3(paper_case, design, m + 1.0)
+    # another ascent (a longer vertical rise, a later pitch-over, other coasts): the same floor
+    other = dict(design, vertical_time=5.5, pitchover_end_time=24.0, coast1_time=7.0)
+    other.update(coast2_time=395.0, alpha_max=3.5, maneuver_param=0.4)
+    again = payload_floor(paper_case, other, upper=1000.0)["payload_kg"]
+    assert again == pytest.approx(m, abs=0.05)
+
+
+def test_no_floor_when_the_lightest_payload_keeps_the_load(paper_case):
+    from slv_mdao.optimization.capability import payload_floor
+
+    design = {n: v.initial for n, v in paper_case.variables.items()}
+    design.update(stage1_motor=12, stage2_motor=23)
+    loose = paper_case.with_overrides({"max_axial_load_factor": "49"})
+    assert payload_floor(loose, design, upper=1000.0) is None
+
+
+def test_the_table_names_the_floor_and_the_bounds_of_an_unreached_orbit():
+    from slv_mdao.post.study_report import format_capability
+
+    table = {
+        "axes": [{"name": "orbit_altitude"}],
+        "motors": [12, 23],
+        "run_dir": "RUN",
+        "run_payload_kg": 100.0,
+        "payload_floor": {"constraint": "C3", "payload_kg": 99.99, "limit": 14.0},
+        "rows": [
+            dict(_row(700e3, None, feasible=False), reason="no payload", at_bounds=["alpha_max<"]),
+        ],
+    }
+    text = format_capability(table)
+    assert "payload floor 99.99 kg: below it C3" in text and "limit 14" in text
+    assert "at a bound: alpha_max<" in text

@@ -29,8 +29,12 @@ orbit outwards (one chain down, one up, per inclination) in altitude steps of at
 (:func:`payload_chain`). Each step starts from there; a start that stops short is
 resumed once from its end, as in the certificate; the start itself counts (at the run's
 own orbit it is the run's feasible design, so the chart never falls below the run there
-when SLSQP stalls on the flight-path-angle constraint). An orbit the vehicle cannot
-reach with any payload SLSQP finds is a row with ``feasible = false``.
+when SLSQP stalls on the flight-path-angle constraint). Each orbit of the grid is solved
+again from the run's own ascent and from :data:`LHS_STARTS` Latin-hypercube ascents
+(:func:`best_of_starts`): its answer is the best of all its starts, so a trapped
+continuation does not decide it. An orbit the vehicle cannot reach with any payload from
+any start is a row with ``feasible = false``; when C3 puts a floor under the payload
+(:func:`payload_floor`, a vehicle optimized on its axial-load limit), the row says so.
 
 The chains are independent: they run over a local process pool or the MPI ranks
 (:func:`slv_mdao.optimization.parallel.map_items`). The output folder (default
@@ -170,6 +174,75 @@ def payload_upper(design_result: dict[str, Any]) -> float:
     return float(design_result["stage3"]["total_mass_kg"])
 
 
+#: The reason of an orbit no payload SLSQP finds reaches.
+NO_PAYLOAD = "no payload reaches this orbit (SLSQP)"
+
+#: The constraint that puts a floor under a fixed vehicle's payload: C3, the axial load
+#: factor. The catalog motors burn at a fixed thrust, so at a motor's burnout the load
+#: factor ``n = (T - D) / (m g0)`` grows as the mass above it falls: a payload lighter than
+#: the floor overloads the vehicle, whatever the ascent (the drag at burnout, above 60 km,
+#: is a few newtons against the thrust's hundreds of kilonewtons).
+FLOOR_CONSTRAINT = "C3"
+
+
+def payload_floor(case: Case, design: dict[str, Any], upper: float) -> dict[str, Any] | None:
+    """The lightest payload the fixed vehicle may carry under C3 (the axial load).
+
+    A vehicle optimized for the least gross mass sits on C3 (``docs/studies.md``, "Why it
+    is flat within a pair"), so it cannot carry less than its own payload: a higher orbit,
+    which needs a lighter payload, is out of its reach for that reason and no other. The
+    floor is the root of ``g_C3(m_pay) = 0`` (Brent's method to 1 g), the model run at the
+    run's own design and orbit with only the payload changed; ``g_C3`` falls monotonically
+    with the payload (the same thrust over a larger mass).
+
+    Parameters
+    ----------
+    case : Case
+        The run's case (its orbit, limits and motors).
+    design : dict
+        The run's best design (its motors, third stage and ascent).
+    upper : float
+        The payload's upper bound, kg (:func:`payload_upper`).
+
+    Returns
+    -------
+    dict or None
+        ``{"constraint", "name", "payload_kg", "limit"}``: the floor, kg, with the
+        constraint's id and output name and its limit; ``None`` when C3 holds at the lightest
+        admissible payload (no floor). A floor at ``upper`` means no payload satisfies C3.
+    """
+    from scipy.optimize import brentq
+
+    from slv_mdao.data.constraints import CONSTRAINT_TABLE
+    from slv_mdao.model.problem import build_problem
+
+    spec = next(s for s in CONSTRAINT_TABLE if s.id == FLOOR_CONSTRAINT)
+    c = case.with_overrides(
+        {n: repr(float(design[n])) for n in case.variables if n not in MOTOR_SLOTS}
+    )
+    prob = build_problem(c, fixed_motors=True, **parallel.problem_kwargs())
+    lo = MISSION_RANGES[PAYLOAD].lo
+
+    def g(payload: float) -> float:
+        prob.set_val(PAYLOAD, payload, units="kg")
+        prob.run_model()
+        return float(prob.get_val(spec.output)[0])
+
+    try:
+        g_lo, g_up = g(lo), g(upper)
+        if not g_lo > 0.0:
+            return None
+        payload = upper if g_up > 0.0 else brentq(g, lo, upper, xtol=1e-3)
+    finally:
+        prob.cleanup()
+    return {
+        "constraint": spec.id,
+        "name": spec.output,
+        "payload_kg": float(payload),
+        "limit": c.constraints.get(spec.limit),
+    }
+
+
 def max_payload(
     case: Case, index: int, point: dict[str, float], upper: float, maxiter: int
 ) -> dict[str, Any]:
@@ -181,7 +254,7 @@ def max_payload(
         t0 = time.perf_counter()
         row: dict[str, Any] = {"index": index, **point}
         try:
-            row.update(_max_payload(case, upper, maxiter))
+            row.update(best_of_starts(case, upper, maxiter, seed=index))
         except Exception as exc:  # noqa: BLE001 - an orbit that fails is a row, never fatal
             row.update(_failed_orbit(f"{type(exc).__name__}: {exc}"))
         row["wall_time_s"] = time.perf_counter() - t0
@@ -229,6 +302,11 @@ def payload_chain(
                     row = _max_payload(c, upper, maxiter, warm)
                 except Exception as exc:  # noqa: BLE001 - an orbit that fails is a row
                     row = _failed_orbit(f"{type(exc).__name__}: {exc}")
+                if k == n:  # the orbit of the grid: its other starts too
+                    try:
+                        row = best_of_starts(c, upper, maxiter, index, warm, row)
+                    except Exception as exc:  # noqa: BLE001 - an orbit that fails is a row
+                        row = _failed_orbit(f"{type(exc).__name__}: {exc}")
                 evaluations += row["evaluations"]
                 if row["feasible"]:
                     warm = row
@@ -308,6 +386,77 @@ def _failed_orbit(reason: str) -> dict[str, Any]:
     }
 
 
+#: Starts of each orbit beside its continuation (the chain's warm start): the run's own
+#: ascent, and this many points of a seeded Latin hypercube over the ascent's bounds.
+#: SLSQP is local; an orbit's answer is the best of all its starts, so one trapped
+#: continuation does not decide it.
+LHS_STARTS = 2
+
+
+def ascent_starts(case: Case, seed: int) -> list[dict[str, float]]:
+    """The ascents each orbit starts from besides its warm start (:data:`LHS_STARTS`).
+
+    The run's own ascent (the case's initial values: :func:`fixed_vehicle` puts the run's
+    design there) and :data:`LHS_STARTS` Latin-hypercube points over the ascent's bounds,
+    seeded by ``seed`` (the orbit's index), so a chart is reproducible.
+    """
+    import numpy as np
+    from scipy.stats import qmc
+
+    names = [n for n in case.variables if n not in STAGE3_VARIABLES]
+    lo = np.array([case.variables[n].lower for n in names])
+    hi = np.array([case.variables[n].upper for n in names])
+    starts = [{n: case.variables[n].initial for n in names}]
+    free = hi > lo
+    sample = qmc.LatinHypercube(d=len(names), seed=seed).random(LHS_STARTS)
+    for row in sample:
+        x = np.where(free, lo + row * (hi - lo), lo)
+        starts.append(dict(zip(names, x.tolist(), strict=True)))
+    return starts
+
+
+def best_of_starts(
+    case: Case,
+    upper: float,
+    maxiter: int,
+    seed: int,
+    warm: dict[str, Any] | None = None,
+    first: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The largest payload to one orbit over several SLSQP starts.
+
+    ``first``: a row already solved from ``warm`` (a chain's last step), one of the starts;
+    the others are :func:`ascent_starts`, each with the payload of ``warm`` (else the
+    run's). The row with the largest feasible payload wins (else the least infeasible);
+    ``evaluations`` counts every start, ``starts`` how many there were.
+    """
+    rows = [first] if first is not None else []
+    payload = warm["payload_mass_kg"] if warm is not None else case.mission[PAYLOAD]
+    for start in ascent_starts(case, seed):
+        rows.append(
+            _max_payload(case, upper, maxiter, {"ascent": start, "payload_mass_kg": payload})
+        )
+    feasible = [r for r in rows if r["feasible"]]
+    if feasible:
+        chosen = max(feasible, key=lambda r: r["payload_mass_kg"])
+    else:
+        chosen = min(rows, key=lambda r: max(r["tightest"].values(), default=math.inf))
+    return {
+        **chosen,
+        "evaluations": sum(r["evaluations"] for r in rows),
+        "starts": len(rows),
+        "best_start": rows.index(chosen),
+    }
+
+
+def _floor_or_none(case: Case, design: dict[str, Any], upper: float) -> dict[str, Any] | None:
+    """:func:`payload_floor`, or ``None`` when the model fails there (never fatal)."""
+    try:
+        return payload_floor(case, design, upper)
+    except Exception:  # noqa: BLE001 - the chart is complete without its floor
+        return None
+
+
 def _max_payload(
     case: Case, upper: float, maxiter: int, warm: dict[str, Any] | None = None
 ) -> dict[str, Any]:
@@ -366,7 +515,7 @@ def _max_payload(
     return {
         "payload_mass_kg": chosen["payload"] if best is not None else None,
         "feasible": best is not None,
-        "reason": "" if best is not None else "no payload reaches this orbit (SLSQP)",
+        "reason": "" if best is not None else NO_PAYLOAD,
         "gross_mass_kg": chosen["res"]["gross_mass_kg"],
         "tightest": dict(sorted(finite.items(), key=lambda kv: -kv[1])[:3]),
         # ascent variables held by a bound of the case (or --bounds), not by a constraint
@@ -557,6 +706,13 @@ def capability(
             args = [(cases[i], i, points[i], upper, maxiter) for i in range(len(points))]
             results = parallel.map_items(max_payload, args, workers=workers, on_result=report)
             rows = {r["index"]: r for r in results}
+        floor = _floor_or_none(case, best["design"], upper)
+        for r in rows.values():
+            if floor is not None and not r["feasible"] and r["reason"] == NO_PAYLOAD:
+                r["reason"] = (
+                    f"{NO_PAYLOAD}; {floor['constraint']} keeps the payload >= "
+                    f"{floor['payload_kg']:.2f} kg"
+                )
         table = {
             "run_dir": str(run.resolve()),
             "command": command,
@@ -570,6 +726,8 @@ def capability(
             # the C1/C2 limits the run's case gives, kept (keep_case_limits)
             "case_limits": given,
             "payload_upper_kg": upper,
+            # the lightest payload the vehicle may carry (C3, the axial load), or None
+            "payload_floor": floor,
             "method": "SLSQP on the ascent variables and the payload, fd central totals, "
             f"continued from the run's orbit in steps of <= {CHAIN_STEP_M / 1e3:g} km",
             "maxiter": maxiter,

@@ -293,11 +293,19 @@ def format_capability(table: dict[str, Any]) -> str:
         pay = f"{r['payload_mass_kg']:14.2f}" if r["feasible"] else f"{'none':>14}"
         tight = ", ".join(r.get("tightest") or {}) if r["feasible"] else r["reason"]
         held = " ".join(r.get("at_bounds") or [])
-        held = f"; at a bound: {held}" if held and r["feasible"] else ""
+        held = f"; at a bound: {held}" if held else ""
         if r.get("monotonic") is False:
             held += "; NOT FALLING: a higher orbit carries more (re-solved, still below)"
         lines.append("".join(f"{_v(n, r[n]):>24}" for n in names) + f"{pay}  {tight}{held}")
-    if any(r.get("at_bounds") and r["feasible"] for r in table["rows"]):
+    floor = table.get("payload_floor")
+    if floor:
+        limit = f", limit {floor['limit']:g}" if floor.get("limit") is not None else ""
+        lines.append(
+            f"payload floor {floor['payload_kg']:.2f} kg: below it {floor['constraint']} (the "
+            f"axial load factor{limit}) is exceeded; an orbit that needs a lighter payload is "
+            "out of this vehicle's reach"
+        )
+    if any(r.get("at_bounds") for r in table["rows"]):
         lines.append(
             "at a bound: an ascent variable held by its bound (name< lower, name> upper), not "
             "by a constraint; widen it with --bounds NAME=LO:HI"
