@@ -325,3 +325,30 @@ def test_a_missed_optimum_is_flagged_in_the_report():
     )
     text = "\n".join(study_markdown(study, {}))
     assert "missed a lighter design" in text and "#0 (50 kg, 400 km)" in text
+
+
+def test_the_study_says_which_points_end_certified():
+    """A point ends with its per-pair stage's headline; the table counts the certified ones.
+
+    Before: a study's rows carried no evidence, so a point whose search missed a pair (2 of
+    the worked study's 25, 2026-12-15) read like any other.
+    """
+    from slv_mdao.post.study_report import format_study, study_markdown
+
+    axes = [{"name": "payload_mass", "values": [50.0, 100.0, 150.0]}]
+    rows = [
+        {"index": 0, "payload_mass": 50.0, "feasible": True, "certified": True},
+        {"index": 1, "payload_mass": 100.0, "feasible": True, "certified": False},
+        {"index": 2, "payload_mass": 150.0, "feasible": False, "source": "certificate"},
+    ]
+    for r in rows:
+        r.update(stage1_motor=12, stage2_motor=23, gross_mass_kg=22491.0, reason="", evaluations=5)
+    study = {"axes": axes, "rows": rows, "points": 3, "points_done": 3}
+    study.update(evaluations=10, wall_time_s=1.0, case="c.toml", objective="gross_mass")
+    study.update(algorithm="PairNichingGA", pop_size=10, generations=2, seed=1)
+    text = format_study(study)
+    assert (
+        "evidence: 2 of 3 points certified among their motor pairs; not: payload mass [kg] 100"
+        in text
+    )
+    assert any(line.startswith("Evidence: 2 of 3 points") for line in study_markdown(study, {}))

@@ -642,6 +642,9 @@ ROW = Obj(
         "reason": TEXT,
         "pairs": MapOf(Maybe(NUM)),
         "source": Maybe(SHORT),
+        # the headline of the point's per-pair stage (its table: the point's result.json)
+        "evidence_headline": Maybe(TEXT),
+        "certified": Maybe(Bool()),
         **{name: NUM for name in MISSION_FIELDS},
     },
     where=_row_consistent,

@@ -521,6 +521,9 @@ def _search_point(
         "reason": "" if best is not None else "no feasible design found by the search",
         "pairs": pairs,
         "source": "search",
+        # the point's per-pair stage, in one line (its table: the point's result.json)
+        "evidence_headline": result.get("evidence_headline"),
+        "certified": bool(result.get("certified", False)),
     }
     if certify is not None:
         _certify_point(case, folder, certify, row)
@@ -593,6 +596,7 @@ CSV_COLUMNS: tuple[str, ...] = (
     "run_dir",
     "status",
     "source",
+    "certified",
     "reason",
 )
 

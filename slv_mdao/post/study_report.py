@@ -82,7 +82,28 @@ def format_study(study: dict[str, Any]) -> str:
         gm = f"{r['gross_mass_kg']:17,.1f}" if r["feasible"] else f"{'infeasible':>17}"
         tight = ", ".join(r.get("tightest") or {}) if r["feasible"] else r.get("reason", "")
         lines.append(f"{vals}{pair_of(r) or '-':>8}{gm}  {tight}")
+    lines.append(format_study_evidence(study))
     return "\n".join(lines)
+
+
+def format_study_evidence(study: dict[str, Any]) -> str:
+    """One line: how many points end with every motor pair accounted for, and which do not.
+
+    A point is *certified* when its per-pair stage ran at full strength (each pair proven
+    infeasible, bounded out or optimized from several starts) or when ``--certify`` made
+    its certificate; a point of a search alone is not.
+    """
+    rows = study["rows"]
+    names = [a["name"] for a in study["axes"]]
+    sure = [r for r in rows if r.get("certified") or r.get("source") == "certificate"]
+    line = f"evidence: {len(sure)} of {len(rows)} points certified among their motor pairs"
+    others = [r for r in rows if r not in sure]
+    if others and sure:
+        where = "; ".join(
+            ", ".join(f"{axis_title(n)} {_v(n, r[n])}" for n in names) for r in others[:5]
+        )
+        line += f"; not: {where}" + (" ..." if len(others) > 5 else "")
+    return line
 
 
 def pair_ranges(study: dict[str, Any]) -> dict[str, dict[tuple[float, ...], float | None]]:
@@ -171,6 +192,9 @@ def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
         "",
         f"Each point's `cases.sqlite` holds {RECORD_MODES.get(record, record)} "
         f"(`--record {record}`); the pairs of each point count every evaluation.",
+        "",
+        format_study_evidence(study)[0].upper() + format_study_evidence(study)[1:] + " (each "
+        "point's table: its `result.json`, `evidence`).",
         "",
     ]
     if study.get("limits_following_mission"):
