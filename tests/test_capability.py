@@ -72,6 +72,26 @@ def test_payload_falls_with_altitude_and_matches_the_run(converged_run, capsys):
     assert rows[550e3]["payload_mass_kg"] > rows[600e3]["payload_mass_kg"] + 1.0
     # at the run's own orbit the run's payload, within 1 %
     assert rows[600e3]["payload_mass_kg"] == pytest.approx(100.0, rel=0.01)
+    # each orbit within 1 % of the orbit solved alone (no continuation: the run's ascent and
+    # the Latin-hypercube starts), the vehicle fixed
+    from slv_mdao.optimization.capability import (
+        best_of_starts,
+        case_limits,
+        orbit_case,
+        payload_upper,
+    )
+    from slv_mdao.optimization.study import parse_vary
+
+    case = load_case(run_dir / "case.toml")
+    vehicle, given = case_limits(
+        fixed_vehicle(case, res["best"]["design"]), [parse_vary("orbit_altitude=550e3,600e3")]
+    )
+    for h in (550e3, 600e3):
+        alone = best_of_starts(
+            orbit_case(vehicle, {"orbit_altitude": h}, given), payload_upper(res["best"]), 100, 7
+        )
+        assert alone["feasible"] and alone["starts"] == 3
+        assert rows[h]["payload_mass_kg"] == pytest.approx(alone["payload_mass_kg"], rel=0.01)
     assert table["motors"] == [12, 22]
     assert table["stage3"] == {n: res["best"]["design"][n] for n in STAGE3_VARIABLES}
     with (out / CAPABILITY_CSV).open() as fh:

@@ -163,6 +163,17 @@ def keep_case_limits(case: Case, own: Case, given: dict[str, float]) -> Case:
     )
 
 
+def orbit_case(vehicle: Case, point: dict[str, float], given: dict[str, float]) -> Case:
+    """The fixed vehicle's case at one orbit of the chart (its mission fields set).
+
+    ``vehicle``: the vehicle's case at the run's own orbit (:func:`case_limits`); ``point``:
+    the orbit's fields (``orbit_altitude``, ``inclination``); ``given``: the run's explicit
+    C1/C2 limits, kept (:func:`keep_case_limits`).
+    """
+    c = vehicle.with_overrides({k: repr(float(v)) for k, v in point.items()})
+    return keep_case_limits(c, vehicle, given or {})
+
+
 def payload_upper(design_result: dict[str, Any]) -> float:
     """Upper bound of the payload variable: the third stage's own total mass.
 
@@ -291,14 +302,13 @@ def payload_chain(
         for index, point in items:
             t0 = time.perf_counter()
             h = point["orbit_altitude"]
-            others = {k: repr(v) for k, v in point.items() if k != "orbit_altitude"}
+            others = {k: v for k, v in point.items() if k != "orbit_altitude"}
             n = max(1, math.ceil(abs(h - h_prev) / CHAIN_STEP_M))
             evaluations, row = 0, {}
             for k in range(1, n + 1):
                 hk = h_prev + (h - h_prev) * k / n
                 try:
-                    c = case.with_overrides({**others, "orbit_altitude": repr(hk)})
-                    c = keep_case_limits(c, case, given or {})
+                    c = orbit_case(case, {**others, "orbit_altitude": hk}, given or {})
                     row = _max_payload(c, upper, maxiter, warm)
                 except Exception as exc:  # noqa: BLE001 - an orbit that fails is a row
                     row = _failed_orbit(f"{type(exc).__name__}: {exc}")
@@ -691,11 +701,7 @@ def capability(
             rows = {r["index"]: r for chain_rows in results for r in chain_rows}
 
             def resolve(low: dict[str, Any], high: dict[str, Any]) -> dict[str, Any]:
-                others = {k: repr(low[k]) for k in points[0] if k != "orbit_altitude"}
-                c = vehicle.with_overrides(
-                    {**others, "orbit_altitude": repr(low["orbit_altitude"])}
-                )
-                c = keep_case_limits(c, vehicle, given or {})
+                c = orbit_case(vehicle, {k: low[k] for k in points[0]}, given or {})
                 try:
                     return _max_payload(c, upper, maxiter, high)
                 except Exception as exc:  # noqa: BLE001 - a failed re-solve keeps the row
