@@ -352,3 +352,59 @@ def test_the_study_says_which_points_end_certified():
         in text
     )
     assert any(line.startswith("Evidence: 2 of 3 points") for line in study_markdown(study, {}))
+
+
+def test_a_lighter_higher_orbit_that_cannot_fly_the_lower_one_is_not_a_miss(paper_case, tmp_path):
+    """The certified optimum at 600 km does not fly 100 kg to 400 km: C1 asks for more speed.
+
+    Before: the worked study flagged 100 kg at 400 and 550 km as "missed a lighter design"
+    (22,548 and 22,446 kg against 22,372 kg at 700 km), though each point was certified
+    among its 28 pairs: the lighter design of the higher orbit does not reach the lower
+    orbit's circular speed.
+    """
+    from slv_mdao.model.results import evaluate, json_safe
+    from slv_mdao.optimization.study import (
+        base_case,
+        cross_checks,
+        parse_vary,
+        point_cases,
+        point_folder,
+    )
+    from slv_mdao.post.study_report import study_markdown
+
+    golden = json.loads((Path(__file__).parent / "golden" / "certified_optimum.json").read_text())
+    design = golden["design"]
+    axes = [parse_vary("orbit_altitude=400e3,600e3")]
+    base, _ = base_case(paper_case, axes)
+    # 400 km with the mission's limits; 600 km is the paper's case itself (its 7,560 m/s)
+    cases = [point_cases(base, axes)[0], paper_case]
+    _, res = evaluate(cases[1].with_overrides({k: repr(v) for k, v in design.items()}))
+    assert is_feasible(res["constraints"])
+    folder = point_folder(tmp_path, 1)
+    folder.mkdir(parents=True)
+    (folder / "result.json").write_text(json.dumps({"best": json_safe(res)}))
+
+    def row(i, h, mass):
+        return {"index": i, "orbit_altitude": h, "feasible": True, "gross_mass_kg": mass}
+
+    study = {
+        "axes": [{"name": "orbit_altitude", "values": [4e5, 6e5], "spec": "x"}],
+        "rows": [row(0, 4e5, 23_000.0), row(1, 6e5, res["gross_mass_kg"])],
+    }
+    (check,) = cross_checks(tmp_path, study, cases)
+    assert (check["easier"], check["harder"], check["missed"], check["flies"]) == (
+        0,
+        1,
+        False,
+        False,
+    )
+    assert check["most_violated"][0] == "c01_final_velocity" and check["most_violated"][1] > 0
+    for r in study["rows"]:
+        r.update(stage1_motor=12, stage2_motor=23, evaluations=1, reason="")
+    study.update(case="c.toml", objective="gross_mass", algorithm="PairNichingGA", pop_size=2)
+    study.update(generations=1, seed=1, points=2, points_done=2, evaluations=2, wall_time_s=1.0)
+    study["cross_checks"] = [check]
+    text = "\n".join(study_markdown(study, {}))
+    assert "missed a lighter design" not in text
+    assert "Where the mass falls toward a harder mission" in text
+    assert "infeasible: c01_final_velocity" in text

@@ -680,7 +680,23 @@ STUDY_SCHEMA = Obj(
         for key, spec in RUN_SCHEMA.optional.items()
         if key not in ("axes", "points", "points_done", "evaluations")
     }
-    | {"status": SHORT, "complete": Bool()},
+    | {
+        "status": SHORT,
+        "complete": Bool(),
+        # where the mass falls toward a harder neighbour (optimization.study.cross_checks)
+        "cross_checks": Arr(
+            Obj(
+                {"easier": COUNT, "harder": COUNT},
+                {
+                    "missed": Maybe(Bool()),
+                    "flies": Maybe(Bool()),
+                    "gross_mass_kg": Maybe(NUM),
+                    "most_violated": Arr(OneOf(NUM, TEXT), 2, 2),
+                    "reason": TEXT,
+                },
+            )
+        ),
+    },
     where=_rows_have_axes,
 )
 

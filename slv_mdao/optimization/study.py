@@ -57,6 +57,7 @@ from slv_mdao.errors import InputError
 from slv_mdao.feasibility import is_feasible
 from slv_mdao.names import (
     CASE_FILE,
+    CERTIFICATE_FILE,
     MOTOR_SLOTS,
     POINT_RESULT_FILE,
     RECORDER_FILE,
@@ -601,6 +602,92 @@ CSV_COLUMNS: tuple[str, ...] = (
 )
 
 
+#: A gross mass that falls by more than this from a point to a harder neighbour (a larger
+#: value of one axis, the others equal) is checked (:func:`cross_checks`).
+MONOTONE_TOL_KG = 1.0
+#: The axes along which a harder mission is suspected of needing at least the mass of an
+#: easier one (a heavier payload, a higher orbit). Not a law: in the paper's target mode a
+#: lower orbit asks for more speed (C1 is the circular speed there), and a vehicle on its
+#: dynamic-pressure limit (C5) cannot fly the flatter ascent a lower orbit needs.
+MONOTONE_AXES = ("payload_mass", "orbit_altitude")
+
+
+def monotonicity_breaks(study: dict[str, Any]) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """Pairs of neighbouring points ``(easier, harder)`` where the gross mass falls.
+
+    Along :data:`MONOTONE_AXES`, the harder point's best design is lighter than the easier
+    one's by more than :data:`MONOTONE_TOL_KG`, or the easier point is infeasible while
+    the harder one is not. Either the easier point's search missed a lighter design, or the
+    harder point's design does not fly the easier mission: :func:`cross_checks` tells which.
+    """
+    names = [a["name"] for a in study["axes"]]
+    cells = {tuple(r[n] for n in names): r for r in study["rows"]}
+    out = []
+    for k, n in enumerate(names):
+        if n not in MONOTONE_AXES:
+            continue
+        vals = sorted(study["axes"][k]["values"])
+        for key, r in cells.items():
+            i = vals.index(key[k])
+            if i + 1 >= len(vals):
+                continue
+            nxt = cells.get(key[:k] + (vals[i + 1],) + key[k + 1 :])
+            if nxt is None or not nxt["feasible"]:
+                continue
+            if not r["feasible"] or nxt["gross_mass_kg"] < r["gross_mass_kg"] - MONOTONE_TOL_KG:
+                out.append((r, nxt))
+    return out
+
+
+def point_best_design(out: Path, row: dict[str, Any]) -> dict[str, Any] | None:
+    """The best design of a study point: its certificate's when the row comes from it."""
+    folder = point_folder(out, row["index"])
+    if row.get("source") == "certificate":
+        cert = read_folder_json(folder / "certificate" / CERTIFICATE_FILE, optional=True)
+        best = (cert or {}).get("best")
+    else:
+        best = (read_folder_json(folder / RESULT_FILE, optional=True) or {}).get("best")
+    return best["design"] if best else None
+
+
+def cross_checks(out: Path, study: dict[str, Any], cases: list[Case]) -> list[dict[str, Any]]:
+    """For each break of :func:`monotonicity_breaks`: whether the harder design flies here.
+
+    The harder point's best design is evaluated at the easier point's mission (its case,
+    ``cases[index]``). Feasible there and lighter: the easier point missed it (``missed``
+    True; the design is a lighter feasible answer of that point). Infeasible: the mass
+    falls because the harder mission is not harder for this design, and the most violated
+    constraint says why (``most_violated``). Never raises: a design that cannot be
+    evaluated is a check with ``missed`` None and the reason.
+    """
+    from slv_mdao.model.results import evaluate
+
+    checks = []
+    for easier, harder in monotonicity_breaks(study):
+        check: dict[str, Any] = {"easier": easier["index"], "harder": harder["index"]}
+        try:
+            design = point_best_design(out, harder)
+            if design is None:
+                raise ValueError("no best design in its folder")
+            c = cases[easier["index"]]
+            _, res = evaluate(c.with_overrides({k: repr(v) for k, v in design.items()}))
+            cons = res["constraints"]
+            worst = max(cons, key=lambda k: cons[k] if math.isfinite(cons[k]) else math.inf)
+            flies = is_feasible(cons)
+            check.update(
+                missed=flies
+                and (not easier["feasible"] or res["gross_mass_kg"] < easier["gross_mass_kg"]),
+                flies=flies,
+                gross_mass_kg=res["gross_mass_kg"],
+                most_violated=[worst, float(cons[worst])],
+                reason="",
+            )
+        except Exception as exc:  # noqa: BLE001 - a check that fails is reported, never fatal
+            check.update(missed=None, flies=None, reason=f"{type(exc).__name__}: {exc}")
+        checks.append(check)
+    return checks
+
+
 def write_study_files(out: Path, study: dict[str, Any]) -> None:
     """``study.json`` and ``study.csv`` (one row per point done, in grid order)."""
     from slv_mdao.model.results import json_safe
@@ -840,6 +927,7 @@ def _study(
         )
     done = parallel.root_decides(_start, case, out, settings, cases, points, resume)
     rows: dict[int, dict[str, Any]] = dict(done)
+    checks: list[dict[str, Any]] = []
     todo = [i for i in range(len(points)) if i not in done]
     t0 = time.perf_counter()
 
@@ -852,6 +940,8 @@ def _study(
             "rows": [rows[i] for i in sorted(rows)],
             "wall_time_s": time.perf_counter() - t0,
             "evaluations": sum(int(r.get("evaluations") or 0) for r in rows.values()),
+            # where the mass falls toward a harder neighbour: missed, or not harder here
+            "cross_checks": list(checks),
         }
         if root:
             write_study_files(out, study)
@@ -907,6 +997,14 @@ def _study(
         raise
     if not root:
         rows.update({r["index"]: r for r in results})
+    checks.extend(
+        parallel.root_decides(
+            cross_checks,
+            out,
+            {"axes": settings["axes"], "rows": [rows[i] for i in sorted(rows)]},
+            cases,
+        )
+    )
     study = write("complete")
     if root:
         update_status(out, "finished", points_done=len(rows))

@@ -22,6 +22,7 @@ from slv_mdao.names import (
     STUDY_REPORT,
 )
 from slv_mdao.optimization.folder_json import read_folder_json
+from slv_mdao.optimization.study import monotonicity_breaks
 from slv_mdao.post.plots.study import (
     all_pairs,
     axis_title,
@@ -127,41 +128,6 @@ def pair_ranges(study: dict[str, Any]) -> dict[str, dict[tuple[float, ...], floa
     return out
 
 
-#: A gross mass that falls by more than this from a point to a harder neighbour (a larger
-#: value of one axis, the others equal) is a missed optimum, not physics (docs/studies.md).
-MONOTONE_TOL_KG = 1.0
-#: The axes along which the optimum gross mass cannot fall (a heavier payload, a higher
-#: orbit): a vehicle for the harder mission also flies the easier one.
-MONOTONE_AXES = ("payload_mass", "orbit_altitude")
-
-
-def monotonicity_breaks(study: dict[str, Any]) -> list[tuple[dict[str, Any], dict[str, Any]]]:
-    """Pairs of neighbouring points ``(easier, harder)`` where the gross mass falls.
-
-    Along :data:`MONOTONE_AXES`, the harder point's best design is lighter than the easier
-    one's by more than :data:`MONOTONE_TOL_KG`, or the easier point is infeasible while
-    the harder one is not: the easier point's search missed a lighter design (its
-    ``--certify`` or a larger budget finds it).
-    """
-    names = [a["name"] for a in study["axes"]]
-    cells = {tuple(r[n] for n in names): r for r in study["rows"]}
-    out = []
-    for k, n in enumerate(names):
-        if n not in MONOTONE_AXES:
-            continue
-        vals = sorted(study["axes"][k]["values"])
-        for key, r in cells.items():
-            i = vals.index(key[k])
-            if i + 1 >= len(vals):
-                continue
-            nxt = cells.get(key[:k] + (vals[i + 1],) + key[k + 1 :])
-            if nxt is None or not nxt["feasible"]:
-                continue
-            if not r["feasible"] or nxt["gross_mass_kg"] < r["gross_mass_kg"] - MONOTONE_TOL_KG:
-                out.append((r, nxt))
-    return out
-
-
 def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
     """The lines of ``study.md``."""
     names = [a["name"] for a in study["axes"]]
@@ -228,31 +194,56 @@ def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
         )
     lines += ["", f"Every row, with its run folder: `{STUDY_CSV}`.", ""]
     breaks = monotonicity_breaks(study)
-    if breaks:
+    # the study's own check of each break (older studies have none: every break a miss)
+    checked = {(c["easier"], c["harder"]): c for c in study.get("cross_checks") or []}
+
+    def desc(row: dict[str, Any]) -> str:
+        return "#{} ({})".format(
+            row["index"], ", ".join(f"{_v(n, row[n])} {label(n)[1]}" for n in names)
+        )
+
+    def best(row: dict[str, Any]) -> str:
+        return f"{pair_of(row)} {row['gross_mass_kg']:,.1f} kg" if row["feasible"] else "infeasible"
+
+    missed = [
+        (r, h)
+        for r, h in breaks
+        if checked.get((r["index"], h["index"]), {}).get("missed", True) is not False
+    ]
+    not_harder = [(r, h) for r, h in breaks if (r, h) not in missed]
+    if missed:
         lines += [
             "## Points whose search missed a lighter design",
             "",
-            "The optimum gross mass cannot fall from a point to a neighbour of larger payload "
-            "or higher orbit (a vehicle for the harder mission flies the easier one); where "
-            "it does, the easier point's search missed a lighter design. Rerun those points "
-            "with `--certify` or a larger budget.",
+            "The harder neighbour's best design flies the easier point's mission and is "
+            "lighter there (or was not checked): the easier point's search missed it. Rerun "
+            "those points with `--certify` or a larger budget.",
             "",
             "| point | its best | harder neighbour | neighbour's best |",
             "|---|---|---|---|",
         ]
-        for r, nxt in breaks:
-
-            def desc(row: dict[str, Any]) -> str:
-                return (
-                    f"#{row['index']} ("
-                    + ", ".join(f"{_v(n, row[n])} {label(n)[1]}" for n in names)
-                    + ")"
-                )
-
-            mine = f"{pair_of(r)} {r['gross_mass_kg']:,.1f} kg" if r["feasible"] else "infeasible"
+        for r, nxt in missed:
+            lines.append(f"| {desc(r)} | {best(r)} | {desc(nxt)} | {best(nxt)} |")
+        lines.append("")
+    if not_harder:
+        lines += [
+            "## Where the mass falls toward a harder mission",
+            "",
+            "A larger payload or a higher orbit usually needs a heavier vehicle. Here the "
+            "harder neighbour is lighter, but its best design, evaluated at this point's "
+            "mission, does not fly it. The column gives its most violated constraint. This "
+            "is not a missed optimum: for this vehicle the neighbour's mission is not the "
+            "harder one. In the paper's target mode, for example, a lower orbit asks for "
+            "more speed (C1).",
+            "",
+            "| point | its best | harder neighbour | neighbour's best | neighbour's design here |",
+            "|---|---|---|---|---|",
+        ]
+        for r, nxt in not_harder:
+            c = checked[(r["index"], nxt["index"])]
+            k, g = c["most_violated"]
             lines.append(
-                f"| {desc(r)} | {mine} | {desc(nxt)} | {pair_of(nxt)} "
-                f"{nxt['gross_mass_kg']:,.1f} kg |"
+                f"| {desc(r)} | {best(r)} | {desc(nxt)} | {best(nxt)} | infeasible: {k} {g:+.3g} |"
             )
         lines.append("")
     edges = pair_ranges(study)
