@@ -191,8 +191,9 @@ NO_PAYLOAD = "no payload reaches this orbit (SLSQP)"
 #: The constraint that puts a floor under a fixed vehicle's payload: C3, the axial load
 #: factor. The catalog motors burn at a fixed thrust, so at a motor's burnout the load
 #: factor ``n = (T - D) / (m g0)`` grows as the mass above it falls: a payload lighter than
-#: the floor overloads the vehicle, whatever the ascent (the drag at burnout, above 60 km,
-#: is a few newtons against the thrust's hundreds of kilonewtons).
+#: the floor overloads the vehicle. The drag there is small against the thrust, so the
+#: floor hardly depends on the ascent (``tests/test_capability.py``: another ascent gives
+#: the same floor to 0.05 kg).
 FLOOR_CONSTRAINT = "C3"
 
 
@@ -201,7 +202,7 @@ def payload_floor(case: Case, design: dict[str, Any], upper: float) -> dict[str,
 
     A vehicle optimized for the least gross mass sits on C3 (``docs/studies.md``, "Why it
     is flat within a pair"), so it cannot carry less than its own payload: a higher orbit,
-    which needs a lighter payload, is out of its reach for that reason and no other. The
+    which needs a lighter payload, is out of its reach for that reason alone. The
     floor is the root of ``g_C3(m_pay) = 0`` (Brent's method to 1 g), the model run at the
     run's own design and orbit with only the payload changed; ``g_C3`` falls monotonically
     with the payload (the same thrust over a larger mass).
@@ -307,12 +308,13 @@ def payload_chain(
             evaluations, row = 0, {}
             for k in range(1, n + 1):
                 hk = h_prev + (h - h_prev) * k / n
+                c = None
                 try:
                     c = orbit_case(case, {**others, "orbit_altitude": hk}, given or {})
                     row = _max_payload(c, upper, maxiter, warm)
                 except Exception as exc:  # noqa: BLE001 - an orbit that fails is a row
                     row = _failed_orbit(f"{type(exc).__name__}: {exc}")
-                if k == n:  # the orbit of the grid: its other starts too
+                if k == n and c is not None:  # the orbit of the grid: its other starts too
                     try:
                         row = best_of_starts(c, upper, maxiter, index, warm, row)
                     except Exception as exc:  # noqa: BLE001 - an orbit that fails is a row

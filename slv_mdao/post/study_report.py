@@ -134,6 +134,7 @@ def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
     rows = study["rows"]
     feas = [r for r in rows if r["feasible"]]
     record = study.get("record", "all")  # a study from before the record modes: all
+    evidence = format_study_evidence(study)
     lines = [
         "# Trade study",
         "",
@@ -159,8 +160,8 @@ def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
         f"Each point's `cases.sqlite` holds {RECORD_MODES.get(record, record)} "
         f"(`--record {record}`); the pairs of each point count every evaluation.",
         "",
-        format_study_evidence(study)[0].upper() + format_study_evidence(study)[1:] + " (each "
-        "point's table: its `result.json`, `evidence`).",
+        evidence[0].upper() + evidence[1:] + " (each point's table: its `result.json`, "
+        "`evidence`).",
         "",
     ]
     if study.get("limits_following_mission"):
@@ -242,9 +243,12 @@ def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
         for r, nxt in not_harder:
             c = checked[(r["index"], nxt["index"])]
             k, g = c["most_violated"]
-            lines.append(
-                f"| {desc(r)} | {best(r)} | {desc(nxt)} | {best(nxt)} | infeasible: {k} {g:+.3g} |"
+            here = (
+                f"feasible, {c['gross_mass_kg']:,.1f} kg"
+                if c.get("flies")
+                else f"infeasible: {k} {g:+.3g}"
             )
+            lines.append(f"| {desc(r)} | {best(r)} | {desc(nxt)} | {best(nxt)} | {here} |")
         lines.append("")
     edges = pair_ranges(study)
     if edges:
