@@ -58,6 +58,8 @@ CERTIFICATE_FIGURE = "certificate.png"
 #: The certificate's per-pair folders (``pairs/<m1>-<m2>/``) and each pair's result in it.
 PAIRS_DIR = "pairs"
 PAIR_RESULT_FILE = "pair.json"
+#: The recorder of a pair's SLSQP starts (every evaluated case), in its folder.
+PAIR_STARTS_RECORDING = "starts.sqlite"
 #: A trade study of ``slv-mdao study``: one row per grid point (CSV and JSON), the point
 #: folders (``points/<index>/``, each a run folder of ``optimize``), each point's row in
 #: its folder, the study's report and its figures.

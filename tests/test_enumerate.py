@@ -61,7 +61,19 @@ def test_two_pair_certificate(tmp_path):
     # the paper's pair optimized from the paper's point: about the paper's gross mass
     assert abs(entry["objective"] / 23530 - 1) < 0.01
     assert saved["best"]["motors"] == [12, 22]
-    assert (tmp_path / "cert" / "pairs" / "12-22" / "start0-0.sqlite").exists()
+    # every start's every evaluation, recorded as a driver case
+    import openmdao.api as om
+
+    from slv_mdao.names import PAIR_STARTS_RECORDING
+
+    cr = om.CaseReader(str(tmp_path / "cert" / "pairs" / "12-22" / PAIR_STARTS_RECORDING))
+    cases = cr.list_cases("driver", out_stream=None)
+    ga_evals = json.loads(
+        (tmp_path / "cert" / "pairs" / "12-22" / "ga" / "result.json").read_text()
+    )["evaluations"]
+    assert len(cases) == entry["evaluations"] - ga_evals - entry["starts"]  # less the re-reads
+    last = cr.get_case(cases[-1])
+    assert set(last.get_design_vars()) >= {"motor_length", "coast2_time"}
     # the GA screening ran on the pair alone and seeded one more start
     assert entry["starts"] == 2
     ga_result = json.loads(

@@ -8,11 +8,13 @@ variables are optimized by a multi-start local method:
    hypercube over the variable bounds (seeded), and the best design of a short global
    screening of the pair by the stock GA (``ga_budget`` evaluations, recorded in
    ``pairs/<m1>-<m2>/ga/``);
-2. from each start, SLSQP (``om.ScipyOptimizeDriver``) with central finite-difference
-   totals of the whole model (``approx_totals``), recorded by a ``RunRecorder``; a start
-   whose SLSQP stops short (line-search failure, or a violation above the tolerance) is
-   resumed once from where it stopped;
-3. the pair's optimum is the best feasible end point over the starts (feasible: every
+2. from each start, SLSQP with central finite differences of the whole model, all the
+   starts in lockstep (:class:`~slv_mdao.optimization.local_driver.LockstepSLSQPDriver`):
+   each round's points of every start, the gradients' ``2 x 13`` neighbours included, are
+   evaluated as one batch of the population model and recorded, every one, in
+   ``pairs/<m1>-<m2>/starts.sqlite``; a start whose SLSQP stops short (line-search failure,
+   or a violation above the tolerance) is resumed once from its best point;
+3. the pair's optimum is the best feasible point over the starts (feasible: every
    ``g <= feasibility_tol``).
 
 The trajectory integrates a fixed number of steps per phase, so the model is smooth in
@@ -53,6 +55,7 @@ from slv_mdao.names import (
     CERTIFICATE_FILE,
     MOTOR_SLOTS,
     PAIR_RESULT_FILE,
+    PAIR_STARTS_RECORDING,
     PAIRS_DIR,
     RUN_FILE,
 )
@@ -281,10 +284,9 @@ def _optimize_pair(
     ga_budget: int,
 ) -> dict[str, Any]:
     """:func:`optimize_pair` on one BLAS thread."""
-    import openmdao.api as om
-
     from slv_mdao.model.problem import build_problem
     from slv_mdao.model.results import results_of
+    from slv_mdao.optimization.local_driver import LockstepSLSQPDriver
     from slv_mdao.optimization.recorder import RunRecorder
 
     base = case.with_overrides({"stage1_motor": str(motors[0]), "stage2_motor": str(motors[1])})
@@ -300,50 +302,31 @@ def _optimize_pair(
         ga_point, ga_evals = _ga_start(base, motors, pair_dir, seed, ga_budget)
         evaluations += ga_evals
         starts.append(ga_point)
-    for k, start in enumerate(starts):
-        point = start
-        for attempt in range(2):  # a start that stops short is resumed once from its end
-            # a GA or SLSQP point may sit a rounding error outside its bounds
-            point = {
-                n: min(max(float(v), base.variables[n].lower), base.variables[n].upper)
-                for n, v in point.items()
-            }
-            case = base.with_overrides({n: repr(v) for n, v in point.items()})
-            drv = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=maxiter, tol=1e-8, disp=False)
-            drv.recording_options["record_inputs"] = False
-            rec = pair_dir / f"start{k}-{attempt}.sqlite"
-            for side in ("", *SQLITE_SIDE_FILES):  # SQLite would follow a link there
-                safe_files.check_path(out_dir, f"{rec}{side}")
-            drv.add_recorder(RunRecorder(str(rec)))
-            prob = build_problem(
-                case,
-                fixed_motors=True,
-                driver=drv,
-                constraint_upper=0.0,
-                **parallel.problem_kwargs(),
-            )
-            prob.model.approx_totals(method="fd", step=1e-6, form="central")
-            try:
-                with contextlib.redirect_stdout(io.StringIO()):
-                    failed = prob.run_driver().success is False
-            except Exception as exc:  # a start that fails is reported, never fatal
-                if safe_files.is_disk_fault(exc):  # but a full disk stops the certificate
-                    raise
-                print(f"pair {motors} start {k}: {type(exc).__name__}: {exc}")
-                failed = True
-            res = results_of(prob, case)
-            evaluations += prob.model.trajectory.flight.flights  # fd runs included
-            prob.cleanup()
-            worst = max_violation(res["constraints"])  # inf when any g is NaN or inf
-            res["start"] = k
-            ok = is_feasible(res["constraints"]) and math.isfinite(res["objective"]["value"])
-            if ok and (best is None or res["objective"]["value"] < best["objective"]["value"]):
-                best = res
-            if least is None or worst < least["max_violation"]:
-                least = res
-            if not failed and ok:
-                break
-            point = {n: res["design"][n] for n in base.variables}
+    # a GA or SLSQP point may sit a rounding error outside its bounds: the driver clips it
+    drv = LockstepSLSQPDriver(starts=starts, maxiter=maxiter, ftol=1e-8, central=True)
+    drv.recording_options["record_inputs"] = False
+    rec = pair_dir / PAIR_STARTS_RECORDING
+    for side in ("", *SQLITE_SIDE_FILES):  # SQLite would follow a link there
+        safe_files.check_path(out_dir, f"{rec}{side}")
+    drv.add_recorder(RunRecorder(str(rec)))
+    prob = build_problem(base, fixed_motors=True, driver=drv, **parallel.problem_kwargs())
+    with contextlib.redirect_stdout(io.StringIO()):
+        prob.run_driver()
+    evaluations += 1 + sum(r.evaluations for r in drv.results)  # the initial one, the starts'
+    for k, point in enumerate(drv.points):
+        for name, value in point.items():
+            prob.set_val(name, value)
+        prob.run_model()  # the start's best point, read as the single-design problem
+        evaluations += 1
+        res = results_of(prob, base)
+        res["start"] = k
+        worst = max_violation(res["constraints"])  # inf when any g is NaN or inf
+        ok = is_feasible(res["constraints"]) and math.isfinite(res["objective"]["value"])
+        if ok and (best is None or res["objective"]["value"] < best["objective"]["value"]):
+            best = res
+        if least is None or worst < least["max_violation"]:
+            least = res
+    prob.cleanup()
     chosen = best if best is not None else least
     cons = chosen["constraints"]
     active = sorted((k for k, v in cons.items() if not v <= -1e-4), key=lambda k: -cons[k])

@@ -172,7 +172,7 @@ class RobustPymooDriver(GuardedDriverBase):
             self.run_settings["evaluator"] = PopulationEvaluator(self)
         agreed = False
         try:
-            out = super().run()
+            out = self.search()
             agreed = True
             return out
         except RunStopped:
@@ -188,6 +188,16 @@ class RobustPymooDriver(GuardedDriverBase):
             finally:  # every rank reaches the pooling, whatever its recorder did
                 if agreed and self._comm is not None:
                     self._pool_ranks()
+
+    def search(self) -> bool:
+        """The search over the driver's evaluations: pymooDriver's (the pymoo algorithm).
+
+        A subclass runs another search through the same evaluations (recorded, numbered,
+        under the failure policy, the incumbent kept): see
+        :class:`~slv_mdao.optimization.local_driver.LockstepSLSQPDriver`. Returns the
+        failure flag, as ``Driver.run`` does.
+        """
+        return super().run()
 
     def flush_recorders(self) -> None:
         """Commit the cases a batching recorder still holds (every way a run can end).

@@ -18,8 +18,9 @@ evaluates all the posted points as one batch, hands each problem its values, and
   SciPy's SLSQP keeps its state in the call (``scipy.optimize._slsqp_py``: a state
   dictionary passed to the compiled routine), so concurrent problems do not share it.
 - **Gradients**: forward differences in the problem's scaled box ``[0, 1]^n`` (the step
-  ``step``; a point at the upper face steps back), all ``n`` neighbours of a point in the
-  round that asks for them; the base point's value is reused.
+  ``step``; a point at the upper face steps back), or central ones (``central``: both
+  neighbours, one-sided at a face), all the neighbours of a point in the round that asks
+  for them; the base point's value is reused.
 - **Budgets**: a problem that has spent ``max_points`` evaluations stops; its best point
   is kept. A problem whose SLSQP stops short (not converged, or its end point infeasible)
   starts again once from its best point (``restarts``).
@@ -115,33 +116,49 @@ class _Problem:
         if known is not None and (not grad or known[2] is not None):
             return known
         h = self.opts["step"]
-        pts = [] if known is not None else [v]
+        base = [] if known is not None else [v]
+        steps: list[tuple[int, np.ndarray | None, np.ndarray | None]] = []  # (i, x+h, x-h)
         if grad:
             for i in range(self.n):
-                e = v.copy()
-                e[i] = e[i] + h if e[i] + h <= 1.0 else e[i] - h
-                pts.append(e)
+                up, down = v[i] + h <= 1.0, v[i] - h >= 0.0
+                both = self.opts["central"]
+                hi = lo = None
+                if up:
+                    hi = v.copy()
+                    hi[i] += h
+                if down and (both or not up):  # forward differences step back at a face
+                    lo = v.copy()
+                    lo[i] -= h
+                steps.append((i, hi, lo))
+        pts = base + [x for _, hi, lo in steps for x in (hi, lo) if x is not None]
         vals = self._ask(pts)
         if known is None:
-            f0, g0 = vals[0]
+            f0, g0 = self._clean(vals[0])
             vals = vals[1:]
         else:
             f0, g0 = known[0], known[1]
-        f0 = float(f0) if np.isfinite(f0) else self.opts["failed_f"]
-        g0 = np.where(np.isfinite(g0), g0, self.opts["failed_g"])
         jac = None
         if grad:
             jf = np.empty(self.n)
             jg = np.empty((len(g0), self.n))
-            for i, (p, (f, g)) in enumerate(zip(pts[-self.n :], vals, strict=True)):
-                dx = p[i] - v[i]
-                f = float(f) if np.isfinite(f) else self.opts["failed_f"]
-                g = np.where(np.isfinite(g), g, self.opts["failed_g"])
-                jf[i] = (f - f0) / dx
-                jg[:, i] = (g - g0) / dx
+            k = 0
+            for i, hi, lo in steps:
+                x_hi, (f_hi, g_hi) = (v, (f0, g0)) if hi is None else (hi, self._clean(vals[k]))
+                k += hi is not None
+                x_lo, (f_lo, g_lo) = (v, (f0, g0)) if lo is None else (lo, self._clean(vals[k]))
+                k += lo is not None
+                dx = x_hi[i] - x_lo[i]
+                jf[i] = (f_hi - f_lo) / dx
+                jg[:, i] = (g_hi - g_lo) / dx
             jac = (jf, jg)
         self._cache[key] = (f0, g0, jac)
         return self._cache[key]
+
+    def _clean(self, value: tuple) -> tuple[float, np.ndarray]:
+        """A point's value with a failed design's non-finite entries replaced (SLSQP's view)."""
+        f, g = value
+        f = float(f) if np.isfinite(f) else self.opts["failed_f"]
+        return f, np.where(np.isfinite(g), g, self.opts["failed_g"])
 
     def run(self) -> None:
         from scipy.optimize import minimize
@@ -232,6 +249,17 @@ class _Broker:
             self.requests.clear()
             return batch
 
+    def stop_all(self, exc: BaseException) -> None:
+        """Answer every request with ``exc`` until no problem is live (each then ends)."""
+        with self.cv:
+            while self.live:
+                for j in list(self.requests):
+                    del self.requests[j]
+                    self.answers[j] = exc
+                self.cv.notify_all()
+                if self.live:
+                    self.cv.wait(0.1)
+
     def answer(self, answers: dict[int, list | BaseException]) -> None:
         with self.cv:
             self.answers.update(answers)
@@ -245,6 +273,7 @@ def minimize_lockstep(
     maxiter: int = 200,
     ftol: float = 1e-9,
     step: float = 1e-6,
+    central: bool = False,
     max_points: int | None = None,
     restarts: int = 1,
     max_live: int = 256,
@@ -264,7 +293,10 @@ def minimize_lockstep(
         One start per problem, in its scaled box ``[0, 1]^n`` (clipped into it).
     maxiter, ftol : SLSQP's options, per attempt.
     step : float
-        Forward-difference step in the scaled box.
+        Finite-difference step in the scaled box.
+    central : bool
+        Central differences (``2 n`` neighbours a gradient, one-sided at a face of the box:
+        error of order ``step**2``) instead of forward ones (``n`` neighbours).
     max_points : int or None
         Evaluations a problem may spend (None: no cap).
     restarts : int
@@ -295,6 +327,7 @@ def minimize_lockstep(
         "maxiter": int(maxiter),
         "ftol": float(ftol),
         "step": float(step),
+        "central": bool(central),
         "max_points": max_points,
         "restarts": int(restarts),
         "failed_f": float(failed_f),
@@ -327,9 +360,7 @@ def minimize_lockstep(
                 failure = exc
                 broker.answer({j: exc for j, _ in batch})
                 queue.clear()
-                while broker.live:
-                    for j, _ in broker.wait_round():
-                        broker.answer({j: exc})
+                broker.stop_all(exc)
                 break
             answers: dict[int, list] = {}
             k = 0
@@ -339,6 +370,10 @@ def minimize_lockstep(
             broker.answer(answers)
             if on_round is not None:
                 on_round(len(points), len(broker.live))
+    except BaseException as exc:  # e.g. a signal's exception while the coordinator waits
+        queue.clear()
+        broker.stop_all(exc)
+        raise
     finally:
         for t in threads:
             t.join()

@@ -422,7 +422,8 @@ FIELDS = [
     ("certificate_objective_nan", "certificate", "report_certificate",
      _set("pairs.0.objective", NAN), "pairs[0].objective", "finite"),
     ("certificate_best_infeasible", "certificate", "report_certificate",
-     lambda d: d.update(best=d["pairs"][0]), "best"),
+     lambda d: d.update(best={**d["pairs"][0], "feasible": False, "objective": None}),
+     "best"),
 ]  # fmt: skip
 
 
@@ -467,7 +468,7 @@ def test_enumerate_resume_never_certifies_a_forged_pair(refused, folder):
     d = folder("cert")
     path = d / "pairs" / PAIR / PAIR_RESULT_FILE
     entry = json.loads(path.read_text())
-    entry.update(feasible=True, gross_mass_kg=-1e308, max_violation=0.0)
+    entry.update(feasible=True, objective=None, gross_mass_kg=-1e308, max_violation=0.0)
     text = json.dumps(entry).replace('"objective": null', '"objective": NaN')
     assert "NaN" in text
     path.write_text(text)

@@ -167,7 +167,7 @@ CASES = {
     "enumerate-pairs": ("cert_dir", None, "pairs", "dir", ["E"]),
     "enumerate-certificate": ("cert_dir", None, "certificate.json", "file", ["E"]),
     "enumerate-ga": ("cert_dir", "unfinish", "pairs/12-22/ga", "dir", ["E"]),
-    "enumerate-start": ("cert_dir", "unfinish", "pairs/12-22/start0-0.sqlite", "file", ["E"]),
+    "enumerate-start": ("cert_dir", "unfinish", "pairs/12-22/starts.sqlite", "file", ["E"]),
 }
 
 

@@ -143,3 +143,76 @@ def test_an_exception_in_evaluate_stops_every_problem_and_is_raised():
     with pytest.raises(KeyboardInterrupt):
         minimize_lockstep(evaluate, STARTS, maxiter=50)
     assert len(calls) == 3
+
+
+def test_central_differences_equal_scipy_slsqp_with_central_differences():
+    # SciPy's SLSQP given the same central differences (one-sided at a face) ends at the
+    # same point, and the problem asks for 2 n neighbours of each gradient's point
+    step = 1e-6
+    j, start = 5, np.array([1.0, 0.4])  # on the upper face of x0: a one-sided difference
+
+    def fd(v):
+        f0, g0 = _model(j, v)
+        jf, jg = np.empty(2), np.empty((1, 2))
+        for i in range(2):
+            hi, lo = v.copy(), v.copy()
+            if v[i] + step <= 1.0:
+                hi[i] += step
+            if v[i] - step >= 0.0:
+                lo[i] -= step
+            (fh, gh), (fl, gl) = _model(j, hi), _model(j, lo)
+            jf[i], jg[:, i] = (fh - fl) / (hi[i] - lo[i]), (gh - gl) / (hi[i] - lo[i])
+        return jf, jg
+
+    ref = minimize(
+        lambda v: _model(j, v)[0],
+        start,
+        jac=lambda v: fd(v)[0],
+        bounds=[(0.0, 1.0)] * 2,
+        method="SLSQP",
+        constraints=[
+            {"type": "ineq", "fun": lambda v: -_model(j, v)[1], "jac": lambda v: -fd(v)[1]}
+        ],
+        options={"maxiter": 60, "ftol": 1e-9},
+    )
+    sizes = []
+
+    def evaluate(pts):
+        sizes.append(len(pts))
+        return [_model(j, x) for _, x in pts]
+
+    mine = minimize_lockstep(
+        evaluate, [start], maxiter=60, step=step, central=True, restarts=0, tol=1e-9
+    )[0]  # SLSQP ends on the active constraint within rounding: feasible within 1e-9
+    assert mine.f == pytest.approx(ref.fun, rel=1e-12)
+    assert mine.x == pytest.approx(ref.x, abs=1e-12)
+    assert sizes[0] == 1  # the start alone, then its gradient: one neighbour at the face
+    assert sizes[1] == 3
+    assert max(sizes) == 4  # an interior point's both neighbours in each of 2 variables
+
+
+def test_an_exception_outside_evaluate_stops_every_problem_and_is_raised():
+    # a signal's exception can reach the coordinator between two batches (here: from the
+    # progress callback); the problem threads, waiting for values, must end, not hang
+    import threading
+
+    rounds = []
+
+    def on_round(points, live):
+        rounds.append(points)
+        if len(rounds) == 2:
+            raise KeyboardInterrupt
+
+    raised = []
+
+    def run():
+        try:
+            minimize_lockstep(_evaluate([]), STARTS, maxiter=50, on_round=on_round)
+        except KeyboardInterrupt:
+            raised.append(True)
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    t.join(timeout=30)
+    assert not t.is_alive() and raised == [True]
+    assert len(rounds) == 2
