@@ -267,7 +267,19 @@ def test_a_killed_study_resumes_point_by_point(tmp_path):
     assert [row["payload_mass"] for row in study["rows"]] == [80.0, 100.0, 120.0]
     assert first.stat().st_mtime_ns == kept  # the finished point was not run again
     assert all(row["status"] == "finished" for row in study["rows"])
-    # a finished study resumes to itself; another flag with --resume is refused
+    # the wall time counts both sessions, and a finished study resumes to itself
+    assert study["wall_time_s"] > partial["wall_time_s"]
+    r = subprocess.run(
+        [EXE, "study", "--resume", str(out), "--quiet", "--no-report"],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr
+    again = json.loads((out / STUDY_JSON).read_text())
+    assert again["rows"] == study["rows"] and again["wall_time_s"] >= study["wall_time_s"]
+    # another flag with --resume is refused
     r = subprocess.run(
         [EXE, "study", "--resume", str(out), "--vary", "payload_mass=1"],
         env=env(),

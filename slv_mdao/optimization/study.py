@@ -905,6 +905,15 @@ def _start(
     return done
 
 
+def _earlier_wall_time(out: Path) -> float:
+    """The wall time ``study.json`` of an interrupted or finished study holds (0 without)."""
+    try:
+        earlier = read_folder_json(out / STUDY_JSON, optional=True)
+    except InputError:  # a damaged study.json is rewritten; its time is lost, not the points
+        return 0.0
+    return float(earlier["wall_time_s"]) if earlier is not None else 0.0
+
+
 def _study(
     case: Case,
     cases: list[Case],
@@ -930,6 +939,7 @@ def _study(
     checks: list[dict[str, Any]] = []
     todo = [i for i in range(len(points)) if i not in done]
     t0 = time.perf_counter()
+    earlier_s = _earlier_wall_time(out) if resume else 0.0  # a resumed study's earlier sessions
 
     def write(status: str) -> dict[str, Any]:
         study = {
@@ -938,7 +948,7 @@ def _study(
             "complete": status == "complete",
             "points_done": len(rows),
             "rows": [rows[i] for i in sorted(rows)],
-            "wall_time_s": time.perf_counter() - t0,
+            "wall_time_s": earlier_s + time.perf_counter() - t0,
             "evaluations": sum(int(r.get("evaluations") or 0) for r in rows.values()),
             # where the mass falls toward a harder neighbour: missed, or not harder here
             "cross_checks": list(checks),
