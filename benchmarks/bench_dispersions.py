@@ -28,7 +28,7 @@ from slv_mdao.optimization.dispersions import (
     run_dispersions,
     sample_inputs,
 )
-from slv_mdao.testing import PAPER_CASE
+from slv_mdao.testing import PAPER_CASE, write_run_of
 
 GOLDEN = Path(__file__).resolve().parents[1] / "tests" / "golden" / "certified_optimum.json"
 
@@ -42,16 +42,14 @@ def main() -> None:
     case = load_case(PAPER_CASE)
     design = json.loads(GOLDEN.read_text())["design"]
     with tempfile.TemporaryDirectory() as tmp:
-        folder = Path(tmp)
-        (folder / "case.toml").write_text(case.to_toml())
-        (folder / "result.json").write_text(json.dumps({"best": {"design": design}}))
+        folder = write_run_of(Path(tmp), case, design)  # the model's own result, as checked
         problem_at(case, design)  # numba compile and caches out of the timing
         t0 = time.perf_counter()
         summary = run_dispersions(folder, samples=args.samples, seed=1)
         whole = time.perf_counter() - t0
     print(
         f"run_dispersions, {args.samples} samples: {whole:.2f} s "
-        f"(P(orbit) = {summary['probability_of_orbit']:.4f})"
+        f"(P(within the accuracy band) = {summary['probability_within_accuracy_band']:.4f})"
     )
     prob = problem_at(case, design)
     sampler = FlightSampler(prob, case)

@@ -8,7 +8,8 @@ changes what it does (behaviour, never upstream source text). ``pyproject.toml``
 OpenMDAO 3 from 3.45 and pymoo 0.6; CI installs the newest releases the registry serves.
 
 The classes below turn each private hook into a public, documented method that the
-package's own classes implement:
+package's own classes implement (``docs/upstream.md`` writes up the ones that belong in the
+frameworks as proposed changes):
 
 =====================================  ==========================================
 upstream hook (private)                public method of ours

@@ -51,7 +51,11 @@ def test_zero_sigmas_reproduce_the_nominal_flight_exactly(paper_case, tmp_path, 
         nominal = float(np.ravel(prob.get_val(name))[0])
         assert np.all(rows[name] == nominal), name  # bit for bit, not approximately
         assert summary["nominal"][name] == nominal
-    assert summary["probability_of_orbit"] == 1.0  # the nominal optimum is feasible
+    assert summary["probability_injection_targets"] == 1.0  # the nominal optimum is feasible
+    # ... and its 615 x 682 km orbit is outside its own band (other apse 600 +- 50 km): said
+    assert summary["nominal_within_accuracy_band"] is False
+    assert summary["probability_within_accuracy_band"] == 0.0
+    assert summary["probability_safe_orbit"] == 1.0  # a perigee above 200 km
     assert summary["injection"]["perigee_altitude_m"]["std"] == 0.0
 
 
@@ -184,11 +188,17 @@ def test_cli_writes_summary_samples_and_figures(paper_case, tmp_path, capsys):
     assert main(["dispersions", str(folder), "--samples", "40", "--seed", "7", "--quiet"]) == 0
     out = capsys.readouterr().out
     summary = json.loads((folder / "dispersions.json").read_text())
-    assert f"P(orbit) = {summary['probability_of_orbit']:.4f}" in out
+    band = summary["probability_within_accuracy_band"]
+    assert f"P(within the accuracy band) = {band:.4f}" in out
+    assert f"P(safe orbit, perigee >= 200 km) = {summary['probability_safe_orbit']:.4f}" in out
+    assert "P(orbit)" not in out  # no "orbit" that counts a far-off ellipse as reached
+    assert "the NOMINAL design is outside its own accuracy band" in out
     assert summary["samples"] == 40 and summary["seed"] == 7
     rows = read_samples(folder / "dispersions" / "samples.csv")
     assert len(rows["sample"]) == 40
-    assert summary["probability_of_orbit"] == pytest.approx(np.mean(rows["orbit"]))
+    assert summary["probability_injection_targets"] == pytest.approx(np.mean(rows["orbit"]))
+    safe = (rows["status"] == 0) & (rows["perigee_altitude"] >= 200e3)
+    assert summary["probability_safe_orbit"] == pytest.approx(np.mean(safe))
     for name, p in summary["probability_of_exceedance"].items():
         assert p == pytest.approx(np.mean(~(rows[name] <= 1e-6)))
     assert summary["injection"]["apogee_altitude_m"]["three_sigma"] == pytest.approx(

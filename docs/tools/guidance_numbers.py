@@ -13,11 +13,12 @@ first with single known errors (zero dispersions; +-1 % stage-1 thrust; +0.4 % s
 specific impulse), then with the case's default 1-sigma dispersions (``--samples``, default
 2,000, seed ``--seed``, default 1), each sample flown by the model's own trajectory
 component (:class:`slv_mdao.optimization.dispersions.FlightSampler`). Printed as Markdown:
-the orbit of each known error, and P(orbit), P(within the default accuracy band) with
-their 95 % Wilson intervals, the 2.5/50/97.5 % percentiles of both apses, and the
-fraction of samples whose stage-3 excess impulse was beyond what the load-limited steering
-spends (the other apse above the band while the insertion apse is in it); the same with
-the kick's normal-load limit raised (``--normal-loads``, default 3).
+the orbit of each known error, and P(within the default accuracy band), P(safe orbit) with
+their 95 % Wilson intervals, P(the case's injection targets met), the 2.5/50/97.5 %
+percentiles of both apses, and the fraction of samples whose stage-3 excess impulse was
+beyond what the load-limited steering spends (the other apse above the band while the
+insertion apse is in it); the same with the kick's normal-load limit raised
+(``--normal-loads``, default 3).
 
 Usage: ``python docs/tools/guidance_numbers.py [--samples N] [--seed S]`` (about 20 s per
 1,000 closed-loop samples on one core).
@@ -70,6 +71,7 @@ def main() -> None:
         FlightSampler,
         accuracy_band_hits,
         problem_at,
+        safe_orbit_hits,
         sample_inputs,
         wilson_interval,
     )
@@ -126,11 +128,11 @@ def main() -> None:
 
     print(f"\nDefault 1-sigma dispersions, {args.samples} samples, seed {args.seed}:\n")
     print(
-        "| guidance | P(orbit) (95 %) | P(within band) (95 %) | insertion apse 2.5/50/97.5 % "
-        "(km) | other apse 2.5/50/97.5 % (km) | other apse above band, insertion apse in "
-        "| mean time per flight (ms) |"
+        "| guidance | P(within band) (95 %) | P(safe orbit) (95 %) | P(injection targets met) "
+        "| insertion apse 2.5/50/97.5 % (km) | other apse 2.5/50/97.5 % (km) | other apse "
+        "above band, insertion apse in | mean time per flight (ms) |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for mode, sampler in samplers.items():
         case = cases[mode]
         rows = sample_inputs(case.dispersions, args.samples, args.seed)
@@ -140,7 +142,8 @@ def main() -> None:
         n = args.samples
         reached = int(np.sum(table["orbit"]))
         band = accuracy_band_hits(case, table)
-        lo, hi = wilson_interval(reached, n)
+        safe = safe_orbit_hits(case, table)
+        slo, shi = wilson_interval(int(np.sum(safe)), n)
         blo, bhi = wilson_interval(int(np.sum(band)), n)
         ins, other = insertion_apses(
             table["final_altitude"], table["perigee_altitude"], table["apogee_altitude"]
@@ -151,8 +154,9 @@ def main() -> None:
         ins_in = np.abs(ins - h_t) <= acc["insertion_apse"]
         high = np.mean(ins_in & (other - h_t > acc["other_apse"]))
         print(
-            f"| {mode} | {reached / n:.3f} ({lo:.3f}-{hi:.3f}) | {np.mean(band):.3f} "
-            f"({blo:.3f}-{bhi:.3f}) | {pi[0]:.0f} / {pi[1]:.0f} / {pi[2]:.0f} | "
+            f"| {mode} | {np.mean(band):.3f} ({blo:.3f}-{bhi:.3f}) | {np.mean(safe):.3f} "
+            f"({slo:.3f}-{shi:.3f}) | {reached / n:.3f} | "
+            f"{pi[0]:.0f} / {pi[1]:.0f} / {pi[2]:.0f} | "
             f"{po[0]:.0f} / {po[1]:.0f} / {po[2]:.0f} | {high:.3f} | {per_flight:.1f} |"
         )
 

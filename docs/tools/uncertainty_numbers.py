@@ -69,21 +69,24 @@ def _cli(*argv: str) -> None:
 
 
 def _certified_run(folder: Path) -> Path:
-    """A run folder holding the certified optimum as its best design."""
+    """A run folder holding the certified optimum as its best design (the model's own result
+    at it, as the folder readers require)."""
     from slv_mdao.case import load_case
+    from slv_mdao.testing import write_run_of
 
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "case.toml").write_text(load_case(CASE).to_toml())
-    design = json.loads(GOLDEN.read_text())["design"]
-    (folder / "result.json").write_text(json.dumps({"best": {"design": design}}))
-    return folder
+    return write_run_of(folder, load_case(CASE), json.loads(GOLDEN.read_text())["design"])
+
+
+def _p(d: dict, key: str) -> str:
+    lo, hi = d[f"{key}_95ci"]
+    return f"{d[key]:.3f} ({lo:.3f}-{hi:.3f})"
 
 
 def _row(label: str, d: dict, mass: float) -> str:
     ex = d["probability_of_exceedance"]
-    lo, hi = d["probability_of_orbit_95ci"]
     return (
-        f"| {label} | {mass:,.1f} | {d['probability_of_orbit']:.3f} ({lo:.3f}-{hi:.3f}) | "
+        f"| {label} | {mass:,.1f} | {_p(d, 'probability_within_accuracy_band')} | "
+        f"{d['probability_safe_orbit']:.3f} | {d['probability_injection_targets']:.3f} | "
         f"{d['probability_not_short']:.3f} | {ex['c01_final_velocity']:.3f} | "
         f"{ex['c03_axial_load']:.3f} | {ex['c05_dynamic_pressure']:.3f} | "
         f"{ex['c07_flight_path_angle']:.3f} |"
@@ -156,15 +159,15 @@ def main() -> None:
         runs.append(_robust(out, nominal, knock, float(k or 1.0), str(i + 1)))
     print("## Dispersions of the certified optimum and of the robust optima\n")
     print(
-        "| design | gross mass (kg) | P(orbit) (95 %) | P(not short) | P(C1 exceeded) | "
-        "P(C3) | P(C5) | P(C7) |"
+        "| design | gross mass (kg) | P(within the band) (95 %) | P(safe orbit) | "
+        "P(C1, C2, C7 met) | P(not short) | P(C1 exceeded) | P(C3) | P(C5) | P(C7) |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     print(_row("certified optimum (nominal)", d_nom, m_nom))
     for r in runs:
         label = f"robust: {', '.join(r['knock'])} knocked down by {r['k']:g} sigma"
         if r["dispersions"] is None:
-            print(f"| {label}: no feasible design | | | | | | | |")
+            print(f"| {label}: no feasible design | | | | | | | | | |")
         else:
             print(_row(label, r["dispersions"], r["result"]["best"]["gross_mass_kg"]))
     print()
@@ -183,12 +186,24 @@ def main() -> None:
         (f"robust {i + 1}", r["dispersions"]) for i, r in enumerate(runs) if r["dispersions"]
     ]:
         inj = d["injection"]
+
+        def pct(key: str, scale: float = 1e-3, inj=inj) -> str:
+            s = inj[key]
+            return " / ".join(f"{s[p] * scale:,.1f}" for p in ("p2.5", "p50", "p97.5"))
+
         print(
-            f"{label}: perigee {inj['perigee_altitude_m']['mean'] / 1e3:.1f} km "
-            f"+- {inj['perigee_altitude_m']['three_sigma'] / 1e3:.1f} km (3 sigma), apogee "
-            f"{inj['apogee_altitude_m']['mean'] / 1e3:.1f} km "
-            f"+- {inj['apogee_altitude_m']['three_sigma'] / 1e3:.1f} km; "
+            f"{label}: perigee 2.5/50/97.5 % {pct('perigee_altitude_m')} km, apogee "
+            f"{pct('apogee_altitude_m')} km; nominal in its band: "
+            f"{d['nominal_within_accuracy_band']}; "
             f"{d['samples']} samples in {d['wall_time_s']:.2f} s; failed {d['failed_flights']}"
+        )
+        loads = d["peak_loads"]
+        print(
+            "  peak loads 2.5/50/97.5 %: "
+            + "; ".join(
+                f"{k} " + " / ".join(f"{loads[k][p]:,.4g}" for p in ("p2.5", "p50", "p97.5"))
+                for k in loads
+            )
         )
 
     if args.skip_front:

@@ -526,6 +526,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_dispersions(args: argparse.Namespace) -> int:
     """``dispersions``: Monte Carlo flights of a run's best design, summary and figures."""
     from slv_mdao.optimization.dispersions import check_samples, check_seed, run_dispersions
+    from slv_mdao.post.dispersions_report import format_dispersions
     from slv_mdao.post.plots.dispersions import dispersion_figures
 
     folder = check_input_folder(args.run_dir, "run_dir")
@@ -539,15 +540,7 @@ def cmd_dispersions(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         figures=dispersion_figures,  # drawn, and renamed into place, with the analysis
     )
-    lo, hi = summary["probability_of_orbit_95ci"]
-    worst = max(summary["probability_of_exceedance"].items(), key=lambda kv: kv[1])
-    print(
-        f"{summary['samples']} samples (seed {summary['seed']}) in {summary['wall_time_s']:.1f} s: "
-        f"P(orbit) = {summary['probability_of_orbit']:.4f} (95 %: {lo:.4f}-{hi:.4f}); "
-        f"P(within the accuracy band, {summary['guidance']}) = "
-        f"{summary['probability_within_accuracy_band']:.4f}; "
-        f"most exceeded {worst[0]} ({worst[1]:.3f}); wrote {folder / 'dispersions.json'}"
-    )
+    print(format_dispersions(summary) + f"; wrote {folder / 'dispersions.json'}")
     return 0
 
 

@@ -21,6 +21,13 @@ at the non-insertion apse, about 0.1 deg in inclination; Minotaur I User's Guide
 Sciences, Release 3.0 (2015), section 3 "Performance", "Injection accuracy", of the same
 order. The defaults round these: 20 km, 50 km, 0.2 deg. The guides' figures are quoted
 approximately (their tables vary with orbit and configuration): a mission sets its own.
+
+``safe_perigee`` is not part of the band: it is the perigee altitude at and above which an
+injection orbit counts as a *safe orbit* (``dispersions`` reports P(safe orbit) beside
+P(within the band)): the payload is in orbit, if not in the one it asked for. Its default,
+200 km, is this project's choice: below about 200 km a small satellite's orbit decays within
+days (orbit lifetime against altitude, as tabulated e.g. in J. R. Wertz and W. J. Larson,
+*Space Mission Analysis and Design*, 3rd ed., 1999).
 """
 
 from __future__ import annotations
@@ -89,6 +96,15 @@ ACCURACY_FIELDS: dict[str, tuple[float, Range]] = {
     "inclination": (
         0.2,
         Range(0.0, 10.0, "deg", "3-sigma half-width of the inclination", lo_open=True),
+    ),
+    "safe_perigee": (
+        200.0e3,
+        Range(
+            0.0,
+            2000.0e3,
+            "m",
+            "perigee altitude from which an injection orbit counts as safe (P(safe orbit))",
+        ),
     ),
 }
 

@@ -432,10 +432,16 @@ def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tup
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
+#: Percentiles (%) of each injection and load statistic: the central 95 % and the median,
+#: which describe a skewed sample where its mean +- 3 sigma does not.
+STAT_PERCENTILES = (2.5, 50.0, 97.5)
+
+
 def _stats(values: np.ndarray) -> dict[str, Any]:
     v = values[np.isfinite(values)]
+    keys = ("mean", "std", "three_sigma", "min", "max", *(f"p{p:g}" for p in STAT_PERCENTILES))
     if v.size == 0:
-        return {"n": 0, "mean": None, "std": None, "three_sigma": None, "min": None, "max": None}
+        return {"n": 0, **dict.fromkeys(keys)}
     # identical samples (zero sigmas): no spread and their value, exactly (the rounding of
     # a sum of equal numbers would otherwise leave a spread of 1e-14)
     same = bool(np.min(v) == np.max(v))
@@ -447,6 +453,10 @@ def _stats(values: np.ndarray) -> dict[str, Any]:
         "three_sigma": 3.0 * std,
         "min": float(np.min(v)),
         "max": float(np.max(v)),
+        **{
+            f"p{p:g}": float(q)
+            for p, q in zip(STAT_PERCENTILES, np.percentile(v, STAT_PERCENTILES), strict=True)
+        },
     }
 
 
@@ -621,6 +631,19 @@ def accuracy_band_hits(case: Case, table: Mapping[str, np.ndarray]) -> np.ndarra
     return inside & (np.asarray(table["status"]) == 0.0)
 
 
+def safe_orbit_hits(case: Case, table: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Which samples end normally in a closed orbit whose perigee is a safe one.
+
+    The perigee altitude at least ``[mission.accuracy] safe_perigee`` and a finite apogee
+    (an ellipse, not an escape); a failed flight is not.
+    """
+    perigee = np.asarray(table["perigee_altitude"], dtype=float)
+    apogee = np.asarray(table["apogee_altitude"], dtype=float)
+    with np.errstate(invalid="ignore"):
+        ok = (perigee >= case.accuracy["safe_perigee"]) & np.isfinite(apogee)
+    return ok & (np.asarray(table["status"]) == 0.0)
+
+
 def _summary(
     case: Case,
     design: dict[str, Any],
@@ -660,6 +683,10 @@ def _summary(
         }
     band = accuracy_band_hits(case, table)
     band_lo, band_hi = wilson_interval(int(np.sum(band)), n)
+    safe = safe_orbit_hits(case, table)
+    safe_lo, safe_hi = wilson_interval(int(np.sum(safe)), n)
+    one = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in nominal.items() if k != "error"}
+    nominal_in_band = bool(accuracy_band_hits(case, one)[0])
     return {
         "case": case.source,
         "design": design,
@@ -667,8 +694,10 @@ def _summary(
         "seed": seed,
         "sigmas": sigmas,
         "dispersed_inputs": {d.key: d.input for d in DISPERSIONS},
-        "probability_of_orbit": reached / n,
-        "probability_of_orbit_95ci": [lo, hi],
+        # the case's injection constraints met (C1, C2, C7 in the paper's mode: an
+        # injection state, which a far-off ellipse can meet; not "an orbit reached")
+        "probability_injection_targets": reached / n,
+        "probability_injection_targets_95ci": [lo, hi],
         "orbit_constraints": list(sampler.targets),
         "probability_in_altitude_box": float(np.mean(box)),
         # not short of orbit: a normal flight whose perigee is at least the box's floor
@@ -680,6 +709,9 @@ def _summary(
         "accuracy_band": {**case.accuracy, "target_altitude_m": h},
         "probability_within_accuracy_band": float(np.mean(band)),
         "probability_within_accuracy_band_95ci": [band_lo, band_hi],
+        "nominal_within_accuracy_band": nominal_in_band,
+        "probability_safe_orbit": float(np.mean(safe)),
+        "probability_safe_orbit_95ci": [safe_lo, safe_hi],
         "failed_flights": failed,
         "probability_of_exceedance": exceed,
         "injection": injection,

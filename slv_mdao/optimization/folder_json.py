@@ -705,8 +705,12 @@ DISPERSIONS_SCHEMA = Obj(
     {
         "samples": Num(1, integer=True),
         "seed": COUNT,
-        "probability_of_orbit": Num(0.0, 1.0),
-        "probability_of_orbit_95ci": Arr(Num(0.0, 1.0), 2, 2),
+        "probability_within_accuracy_band": Num(0.0, 1.0),
+        "probability_within_accuracy_band_95ci": Arr(Num(0.0, 1.0), 2, 2),
+        "probability_safe_orbit": Num(0.0, 1.0),
+        "probability_safe_orbit_95ci": Arr(Num(0.0, 1.0), 2, 2),
+        "probability_injection_targets": Num(0.0, 1.0),
+        "probability_injection_targets_95ci": Arr(Num(0.0, 1.0), 2, 2),
         "probability_of_exceedance": MapOf(Num(0.0, 1.0)),
         "wall_time_s": NONNEG,
         "design": DESIGN,
@@ -726,8 +730,7 @@ DISPERSIONS_SCHEMA = Obj(
         "nominal": MapOf(OneOf(Maybe(NUM), TEXT)),
         "guidance": TEXT,
         "accuracy_band": MapOf(NUM),
-        "probability_within_accuracy_band": Num(0.0, 1.0),
-        "probability_within_accuracy_band_95ci": Arr(Num(0.0, 1.0), 2, 2),
+        "nominal_within_accuracy_band": Bool(),
     },
 )
 

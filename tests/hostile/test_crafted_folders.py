@@ -676,8 +676,8 @@ def test_the_dispersion_figures_read_a_checked_summary(folder):
     from slv_mdao.post.plots.dispersions import write_dispersion_figures
 
     d = folder("frun")
-    (d / DISPERSIONS_FILE).write_text('{"samples": 2, "probability_of_orbit": NaN}')
-    with pytest.raises(InputError, match="probability_of_orbit"):
+    (d / DISPERSIONS_FILE).write_text('{"samples": 2, "probability_within_accuracy_band": NaN}')
+    with pytest.raises(InputError, match="probability_within_accuracy_band"):
         write_dispersion_figures(d)
 
 

@@ -1,11 +1,12 @@
 """Figures of a dispersion analysis (``slv-mdao dispersions``): orbit, loads, perigee-apogee.
 
 * :func:`plot_injection_histograms`: histograms of the perigee and apogee altitudes at
-  injection (and of the inclination after a 3-D flight), with the target altitude box;
+  injection (and of the inclination after a 3-D flight), with their 2.5/50/97.5 %
+  percentiles and the accuracy band;
 * :func:`plot_load_histograms`: histograms of the peak dynamic pressure and axial and
   normal load factors, with their limits;
 * :func:`plot_perigee_apogee`: the samples in the perigee-apogee plane with the
-  tolerance box of the target orbit, the samples that reach orbit in green;
+  accuracy band, the samples inside it in green;
 * :func:`plot_impact_footprints`: every sample's impact points of the dropped bodies on
   the nominal ground track, with each body's 3-sigma footprint (over the non-rotating
   Earth of the 2-D flight: the downrange on the ground below the altitude profile).
@@ -33,7 +34,7 @@ from slv_mdao.optimization.folder_json import read_folder_json
 FIGURES = {
     "injection_histograms.png": "perigee, apogee (and inclination) at injection",
     "load_histograms.png": "peak dynamic pressure and load factors",
-    "perigee_apogee.png": "perigee against apogee with the tolerance box",
+    "perigee_apogee.png": "perigee against apogee with the accuracy band",
     "impact_footprints.png": "impact points of the dropped bodies and their 3-sigma footprints",
 }
 
@@ -54,12 +55,47 @@ def _finite(v: np.ndarray) -> np.ndarray:
     return v[np.isfinite(v)]
 
 
+#: Percentiles marked on the histograms (%): the central 95 % and the median, which a
+#: skewed sample's mean +- 3 sigma would misplace.
+PERCENTILES = (2.5, 50.0, 97.5)
+
+
+def _mark_percentiles(ax, v: np.ndarray) -> None:
+    """Vertical lines at the :data:`PERCENTILES` of ``v`` (the median solid)."""
+    for p, q in zip(PERCENTILES, np.percentile(v, PERCENTILES), strict=True):
+        solid = p == 50.0
+        ax.axvline(
+            float(q),
+            color="k",
+            lw=1.0 if solid else 0.8,
+            ls="-" if solid else "--",
+            label="median" if solid else ("2.5 / 97.5 %" if p < 50.0 else None),
+        )
+
+
+def _band(summary: Mapping) -> tuple[float, float, float] | None:
+    """(target altitude, insertion-apse and other-apse half-widths), km, or None."""
+    band = summary.get("accuracy_band")
+    if not band:
+        return None
+    return (
+        band["target_altitude_m"] * 1e-3,
+        band["insertion_apse"] * 1e-3,
+        band["other_apse"] * 1e-3,
+    )
+
+
 def plot_injection_histograms(samples: Mapping[str, np.ndarray], summary: Mapping) -> Figure:
-    """Histograms of perigee and apogee altitude (km) [and inclination], with the box."""
-    lo, hi = summary["altitude_box_m"]
+    """Histograms of perigee and apogee altitude (km) [and inclination], with the band.
+
+    Each marks its 2.5, 50 and 97.5 % percentiles, and the altitude panels the accuracy
+    band about the target altitude: the insertion apse's half-width (darker) inside the
+    other apse's.
+    """
     panels = [("perigee_altitude", "perigee altitude"), ("apogee_altitude", "apogee altitude")]
     if "inclination" in samples:
         panels.append(("inclination", "inclination"))
+    band = _band(summary)
     fig = Figure(figsize=(4.2 * len(panels), 3.6), layout="constrained")
     for k, (col, label) in enumerate(panels):
         ax = fig.add_subplot(1, len(panels), k + 1)
@@ -68,22 +104,22 @@ def plot_injection_histograms(samples: Mapping[str, np.ndarray], summary: Mappin
             ax.set_xlabel("inclination (deg)")
         else:
             v = _finite(samples[col]) * 1e-3
-            ax.axvspan(lo * 1e-3, hi * 1e-3, color="tab:green", alpha=0.15, label="target box")
+            if band is not None:
+                h, ins, oth = band
+                ax.axvspan(h - oth, h + oth, color="tab:green", alpha=0.10, label="other apse")
+                ax.axvspan(h - ins, h + ins, color="tab:green", alpha=0.25, label="insertion apse")
             ax.set_xlabel(f"{label} (km)")
         if v.size:
             ax.hist(v, bins=40, color="tab:blue", alpha=0.8)
-            ax.axvline(float(np.mean(v)), color="k", lw=1.0, label="mean")
-            s = float(np.std(v))
-            for sign in (-1, 1):
-                ax.axvline(float(np.mean(v)) + 3 * sign * s, color="k", lw=0.8, ls="--")
+            _mark_percentiles(ax, v)
         ax.set_ylabel("samples")
         ax.set_title(label)
         ax.grid(True, alpha=0.3)
         if k == 0:
             ax.legend(fontsize=7)
     fig.suptitle(
-        f"injection orbit, {summary['samples']} samples (dashed: mean +- 3 sigma); "
-        f"P(orbit) = {summary['probability_of_orbit']:.3f}"
+        f"injection orbit, {summary['samples']} samples (dashed: 2.5 and 97.5 %); "
+        f"P(within the accuracy band) = {summary['probability_within_accuracy_band']:.3f}"
     )
     return fig
 
@@ -108,19 +144,63 @@ def plot_load_histograms(samples: Mapping[str, np.ndarray], summary: Mapping) ->
     return fig
 
 
+def band_hits(samples: Mapping[str, np.ndarray], summary: Mapping) -> np.ndarray:
+    """Which samples end normally inside the summary's accuracy band."""
+    from slv_mdao.trajectory.guidance import within_accuracy_band
+
+    band = summary["accuracy_band"]
+    inside = within_accuracy_band(
+        samples["final_altitude"],
+        samples["perigee_altitude"],
+        samples["apogee_altitude"],
+        band["target_altitude_m"],
+        band,
+        samples.get("inclination_error"),
+    )
+    return inside & (np.asarray(samples["status"]) == 0.0)
+
+
 def plot_perigee_apogee(samples: Mapping[str, np.ndarray], summary: Mapping) -> Figure:
-    """Perigee against apogee altitude (km) of every sample, with the tolerance box."""
-    lo, hi = (x * 1e-3 for x in summary["altitude_box_m"])
+    """Perigee against apogee altitude (km) of every sample, with the accuracy band.
+
+    The band is where the insertion apse is within its half-width of the target and the
+    other apse within its own: two rectangles (the perigee or the apogee the insertion apse)
+    below the diagonal ``perigee <= apogee``. The samples inside it are green.
+    """
     fig = Figure(figsize=(6.4, 5.4), layout="constrained")
     ax = fig.add_subplot()
     rp = samples["perigee_altitude"] * 1e-3
     ra = samples["apogee_altitude"] * 1e-3
-    ok = samples["orbit"] == 1
-    ax.scatter(ra[~ok], rp[~ok], s=4, color="tab:red", alpha=0.5, label="orbit not reached")
-    ax.scatter(ra[ok], rp[ok], s=4, color="tab:green", alpha=0.8, label="orbit reached")
-    ax.add_patch(
-        _rectangle(lo, hi, label=f"tolerance box ({lo:.0f}-{hi:.0f} km)"),
-    )
+    ok = band_hits(samples, summary)
+    ax.scatter(ra[~ok], rp[~ok], s=4, color="tab:red", alpha=0.5, label="outside the band")
+    ax.scatter(ra[ok], rp[ok], s=4, color="tab:green", alpha=0.8, label="within the band")
+    band = _band(summary)
+    if band is not None:
+        from matplotlib.patches import Rectangle
+
+        h, ins, oth = band
+        for k, (x0, y0, w, hgt) in enumerate(
+            (
+                (h - oth, h - ins, 2 * oth, 2 * ins),  # the perigee is the insertion apse
+                (h - ins, h - oth, 2 * ins, 2 * oth),  # the apogee is
+            )
+        ):
+            ax.add_patch(
+                Rectangle(
+                    (x0, y0),
+                    w,
+                    hgt,
+                    fill=True,
+                    fc="tab:green",
+                    alpha=0.15,
+                    ec="k",
+                    lw=1.0,
+                    label=f"accuracy band ({h:.0f} km +- {ins:g} / {oth:g} km)" if k == 0 else None,
+                )
+            )
+    safe = (summary.get("accuracy_band") or {}).get("safe_perigee")
+    if safe is not None:
+        ax.axhline(safe * 1e-3, color="tab:gray", ls=":", lw=1.0, label="safe perigee")
     nom = summary.get("nominal", {})
     if nom.get("apogee_altitude") is not None:
         ax.plot(
@@ -128,15 +208,16 @@ def plot_perigee_apogee(samples: Mapping[str, np.ndarray], summary: Mapping) -> 
             nom["perigee_altitude"] * 1e-3,
             "k*",
             ms=12,
-            label="nominal",
+            label="nominal"
+            + ("" if summary.get("nominal_within_accuracy_band", True) else " (outside the band)"),
         )
     ax.set_xlabel("apogee altitude (km)")
     ax.set_ylabel("perigee altitude (km)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")
     ax.set_title(
-        f"P(orbit) = {summary['probability_of_orbit']:.3f}, "
-        f"P(in box) = {summary['probability_in_altitude_box']:.3f}"
+        f"P(within the band) = {summary['probability_within_accuracy_band']:.3f}, "
+        f"P(safe orbit) = {summary['probability_safe_orbit']:.3f}"
     )
     return fig
 
@@ -196,12 +277,6 @@ def plot_impact_footprints(samples: Mapping[str, np.ndarray], summary: Mapping) 
     ax.legend(fontsize=7, loc="best")
     ax.set_title(f"impact points of the dropped bodies, {summary['samples']} samples")
     return fig
-
-
-def _rectangle(lo: float, hi: float, label: str):
-    from matplotlib.patches import Rectangle
-
-    return Rectangle((lo, lo), hi - lo, hi - lo, fill=False, ec="k", lw=1.5, label=label)
 
 
 def dispersion_figures(
