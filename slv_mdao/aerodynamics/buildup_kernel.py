@@ -20,6 +20,18 @@ calls and two compiled (numba) loops:
 
 The tests hold :func:`aero_tables` equal to the reference, bit for bit, on random
 geometries. Complex-stepped inputs go through the reference.
+
+:func:`aero_tables_batch` computes the tables of N designs (a population model's rows) in
+one call, each row bit for bit :func:`aero_tables` of that design: the same numpy calls on
+the designs' stacked operands, contiguous arrays of (N,) for the reference's scalar operands
+and (N, 3), (N, 3, n_mach) for its arrays (numpy's loops give an element the same bits
+whatever the array's length and the element's place in it; checked element by element on
+this machine for every function involved, where the ufuncs of arrays even give the C
+library's bits), then the same two compiled loops, design by design. The one scalar power of
+the reference, ``(length / roughness) ** 1.053`` on numpy float64 scalars, is the C library's
+``pow`` there; the batch computes it in its compiled geometry loop, which calls the same
+``pow``, rather than with the array ufunc ``power``, which numpy may vectorise (SIMD) on
+other hardware. The tests hold every row equal to :func:`aero_tables` on random geometries.
 """
 
 from __future__ import annotations
@@ -78,6 +90,13 @@ def _geometry(p, ogive_wetted, ogive_planform, tan_t, sin_t):
     geo = np.empty((3, 8))
     annuli = np.zeros((3, 3))
     n_annuli = np.zeros(3, dtype=np.int64)
+    _fill_geometry(p, ogive_wetted, ogive_planform, tan_t, sin_t, geo, annuli, n_annuli)
+    return geo, annuli, n_annuli
+
+
+@numba.njit(cache=True)
+def _fill_geometry(p, ogive_wetted, ogive_planform, tan_t, sin_t, geo, annuli, n_annuli):
+    """:func:`_geometry` written into ``geo`` (3, 8), ``annuli`` (3, 3, zeroed), ``n_annuli``."""
     diameters = np.empty(4)
     lengths = np.empty(4)
     for c in range(3):
@@ -127,7 +146,6 @@ def _geometry(p, ogive_wetted, ogive_planform, tan_t, sin_t):
         geo[c, _BASE] = 0.25 * _PI * d_base * d_base
         geo[c, _NOSE_AREA] = 0.25 * _PI * d0 * d0
         geo[c, _NOSE_FINENESS] = nose_fineness
-    return geo, annuli, n_annuli
 
 
 @numba.njit(cache=True)
@@ -155,11 +173,66 @@ def _tables(
     """The build-up's sums and products, normal force and wind axes (IEEE arithmetic)."""
     n_m = cf.shape[1]
     n_a = cos_a.shape[0]
-    b = p[11]
-    b2 = b * b
     cd_out = np.empty((3, 2, n_m, n_a))
     cl_out = np.empty((3, n_m, n_a))
     s_refs = np.empty(3)
+    _fill_tables(
+        p,
+        geo,
+        annuli,
+        n_annuli,
+        cf,
+        ff_a,
+        ff_b,
+        log_fineness,
+        nose_angle_169,
+        theta_169,
+        subsonic,
+        mach_term,
+        onset,
+        hemi,
+        coast,
+        potential,
+        viscous,
+        cos_a,
+        sin_a,
+        cd_out,
+        cl_out,
+        s_refs,
+    )
+    return cd_out, cl_out, s_refs
+
+
+@numba.njit(cache=True)
+def _fill_tables(
+    p,
+    geo,
+    annuli,
+    n_annuli,
+    cf,
+    ff_a,
+    ff_b,
+    log_fineness,
+    nose_angle_169,
+    theta_169,
+    subsonic,
+    mach_term,
+    onset,
+    hemi,
+    coast,
+    potential,
+    viscous,
+    cos_a,
+    sin_a,
+    cd_out,
+    cl_out,
+    s_refs,
+):
+    """:func:`_tables` written into ``cd_out`` (3, 2, n_mach, n_alpha), ``cl_out``, ``s_refs``."""
+    n_m = cf.shape[1]
+    n_a = cos_a.shape[0]
+    b = p[11]
+    b2 = b * b
     for c in range(3):
         s_ref = geo[c, _S_REF]
         s_refs[c] = s_ref
@@ -194,6 +267,93 @@ def _tables(
                 cl_out[c, i, j] = cn * ca - ca_off * sa
                 cd_out[c, 0, i, j] = cn * sa + ca_off * ca
                 cd_out[c, 1, i, j] = cn * sa + ca_on * ca
+
+
+@numba.njit(cache=True)
+def _geometry_batch(P, ogive_wetted, ogive_planform, tan_t, sin_t):
+    """:func:`_geometry` of each row of ``P`` (N, 18), and the roughness ratios' powers.
+
+    Returns the (N, 3, 8) scalars, the (N, 3, 3) annulus areas, their (N, 3) numbers and
+    the (N, 3) ``(length / roughness) ** 1.053`` of the configurations. That power is a
+    float64 scalar ``**`` in :func:`aero_tables`, which numpy computes with the C library's
+    ``pow``, as compiled code does (not with the ufunc ``power`` of arrays).
+    """
+    n = P.shape[0]
+    geo = np.empty((n, 3, 8))
+    annuli = np.zeros((n, 3, 3))
+    n_annuli = np.zeros((n, 3), dtype=np.int64)
+    length_ratio = np.empty((n, 3))
+    for i in range(n):
+        _fill_geometry(
+            P[i],
+            ogive_wetted[i],
+            ogive_planform[i],
+            tan_t[i],
+            sin_t[i],
+            geo[i],
+            annuli[i],
+            n_annuli[i],
+        )
+        roughness = P[i, 15]
+        for c in range(3):
+            length_ratio[i, c] = (geo[i, c, _LENGTH] / roughness) ** 1.053
+    return geo, annuli, n_annuli, length_ratio
+
+
+@numba.njit(cache=True)
+def _tables_batch(
+    P,
+    geo,
+    annuli,
+    n_annuli,
+    cf,
+    ff_a,
+    ff_b,
+    log_fineness,
+    nose_angle_169,
+    theta_169,
+    subsonic,
+    mach_term,
+    onset,
+    hemi,
+    coast,
+    potential,
+    viscous,
+    cos_a,
+    sin_a,
+):
+    """:func:`_tables` of each row of ``P`` (N, 18), the design-dependent terms stacked."""
+    n = P.shape[0]
+    n_m = cf.shape[2]
+    n_a = cos_a.shape[0]
+    cd_out = np.empty((n, 3, 2, n_m, n_a))
+    cl_out = np.empty((n, 3, n_m, n_a))
+    s_refs = np.empty((n, 3))
+    for i in range(n):
+        _fill_tables(
+            P[i],
+            geo[i],
+            annuli[i],
+            n_annuli[i],
+            cf[i],
+            ff_a[i],
+            ff_b[i],
+            log_fineness[i],
+            nose_angle_169[i],
+            theta_169[i],
+            subsonic,
+            mach_term,
+            onset,
+            hemi,
+            coast,
+            potential,
+            viscous,
+            cos_a,
+            sin_a,
+            cd_out[i],
+            cl_out[i],
+            s_refs[i],
+        )
     return cd_out, cl_out, s_refs
 
 
@@ -295,6 +455,94 @@ def aero_tables(p: np.ndarray, grid: tuple[np.ndarray, ...]):
         np.log(fineness),
         nose_angle_169,
         float(np.asarray(theta) ** 1.69),
+        subsonic,
+        mach_term,
+        onset,
+        hemi,
+        coast,
+        potential,
+        viscous,
+        cos_a,
+        sin_a,
+    )
+
+
+def aero_tables_batch(
+    P: np.ndarray, grid: tuple[np.ndarray, ...]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`aero_tables` of N designs in one call, row ``i`` that of ``P[i]`` bit for bit.
+
+    The same steps as :func:`aero_tables`, over the designs at once: each transcendental
+    function is the same numpy call on the designs' stacked operands (a contiguous array of
+    the reference's operands, (N,) for its scalars, (N, 3) and (N, 3, n_mach) for its
+    arrays: numpy's loops give each element the bits they give it alone), the roughness
+    ratios' scalar powers are the C library's ``pow`` as in the reference, and the
+    arithmetic runs in the two compiled loops of :func:`aero_tables`, design by design.
+    Rows are independent: a row holding a NaN gives NaN tables in that row only.
+
+    Parameters
+    ----------
+    P : numpy.ndarray
+        Parameters of N designs, (N, 18), real, one row in the order of :data:`PARAMETERS`.
+    grid : tuple of numpy.ndarray
+        :func:`grid_terms` of the Mach and alpha grids.
+
+    Returns
+    -------
+    CD : numpy.ndarray
+        (N, 3, 2, n_mach, n_alpha).
+    CL : numpy.ndarray
+        (N, 3, n_mach, n_alpha).
+    reference_area : numpy.ndarray
+        (N, 3).
+
+    Raises
+    ------
+    TypeError
+        For complex parameters (complex steps go through the reference, design by design).
+    ValueError
+        If ``P`` is not (N, 18).
+    """
+    if np.iscomplexobj(P):
+        raise TypeError("aero_tables_batch: real parameters only (complex: the reference)")
+    P = np.ascontiguousarray(P, dtype=np.float64)
+    if P.ndim != 2 or P.shape[1] != len(PARAMETERS):
+        raise ValueError(f"aero_tables_batch: P must be (N, {len(PARAMETERS)}), not {P.shape}")
+    (m, m_f, cutoff, t_star, re_factor, subsonic, mach_term, onset, hemi, coast) = grid[:10]
+    potential, viscous, cos_a, sin_a = grid[10:]
+    # the steps of aero_tables, each on the designs' stacked operands (contiguous arrays,
+    # as the reference's 0-d and (3,), (3, n_mach) ones; element by element the same bits)
+    ell = P[:, 0]
+    r = 0.5 * P[:, 1]
+    rho = (r * r + ell * ell) / (2.0 * r)
+    phi0 = np.arcsin(ell / rho)
+    ogive_wetted = 2.0 * np.pi * rho * (ell + (r - rho) * phi0)
+    ogive_planform = 2.0 * (
+        0.5 * ell * np.sqrt(rho * rho - ell * ell) + 0.5 * rho * rho * phi0 + (r - rho) * ell
+    )
+    theta = np.ascontiguousarray(P[:, 10])
+    geo, annuli, n_annuli, length_ratio = _geometry_batch(
+        P, ogive_wetted, ogive_planform, np.tan(theta), np.sin(theta)
+    )
+    length = geo[:, :, _LENGTH]
+    fineness = length / geo[:, :, _D_MAX]
+    rho_ratio = np.exp(-P[:, 16, None] * m / P[:, 17, None])
+    re = bb.SEA_LEVEL_RE_PER_M_PER_MACH * m_f * rho_ratio[:, None, :] * length[:, :, None]
+    re_cut = 38.21 * length_ratio[:, :, None] * cutoff
+    re_eff = (re**-4.0 + re_cut**-4.0) ** (-1.0 / 4.0)
+    cf = 0.455 / (np.log10(re_eff * re_factor) ** 2.58) / t_star
+    nose_angle_169 = np.arctan(0.5 / geo[:, :, _NOSE_FINENESS]) ** 1.69
+    return _tables_batch(
+        P,
+        geo,
+        annuli,
+        n_annuli,
+        cf,
+        fineness**-1.5,
+        fineness**-3,
+        np.log(fineness),
+        nose_angle_169,
+        theta**1.69,
         subsonic,
         mach_term,
         onset,

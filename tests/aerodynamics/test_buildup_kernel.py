@@ -1,12 +1,19 @@
 """The fast build-up reproduces the numpy build-up (the reference) bit for bit."""
 
+import warnings
+
 import numpy as np
 import openmdao.api as om
 import pytest
 
 from slv_mdao.aerodynamics.aero_tables_comp import AeroTablesComp
 from slv_mdao.aerodynamics.body_buildup import launcher_aero_tables
-from slv_mdao.aerodynamics.buildup_kernel import PARAMETERS, aero_tables, grid_terms
+from slv_mdao.aerodynamics.buildup_kernel import (
+    PARAMETERS,
+    aero_tables,
+    aero_tables_batch,
+    grid_terms,
+)
 from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
 
 
@@ -82,3 +89,70 @@ def test_component_uses_the_kernel_and_matches_the_reference():
     np.testing.assert_array_equal(prob.get_val("CD"), cd)
     np.testing.assert_array_equal(prob.get_val("CL"), cl)
     np.testing.assert_array_equal(prob.get_val("reference_area"), s_ref)
+
+
+def _parameter_rows(rng, n):
+    """``n`` random geometries' parameter rows (every third with tied diameters), (n, 18)."""
+    rows = [_parameters(_random_geometry(rng, equal_lower_stages=k % 3 == 0)) for k in range(n)]
+    return np.array(rows).reshape(n, len(PARAMETERS))
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 100])
+@pytest.mark.parametrize(
+    "mach, alpha_deg",
+    [(DEFAULT_MACH, DEFAULT_ALPHA_DEG), (np.array([0.0, 0.95, 1.0, 1.05, 7.5]), np.array([-3.0]))],
+    ids=["default-grids", "custom-grids"],
+)
+def test_batch_rows_are_the_one_design_kernel_bit_for_bit(n, mach, alpha_deg):
+    """Each row of ``aero_tables_batch`` is ``aero_tables`` of that row, every entry equal.
+
+    Equal, not close: the population model must give each design the tables the
+    single-design model gives it (the search's path depends on the last bit).
+    """
+    rng = np.random.default_rng(20261224 + n)
+    grid = grid_terms(mach, alpha_deg)
+    P = _parameter_rows(rng, n)
+    batch = aero_tables_batch(P, grid)
+    n_m, n_a = len(mach), len(alpha_deg)
+    shapes = [(n, 3, 2, n_m, n_a), (n, 3, n_m, n_a), (n, 3)]
+    for got, shape in zip(batch, shapes, strict=True):
+        assert got.shape == shape
+    for i in range(n):
+        for got, ref in zip(batch, aero_tables(P[i], grid), strict=True):
+            assert np.array_equal(got[i], ref)
+
+
+@pytest.mark.parametrize("k", range(len(PARAMETERS)), ids=list(PARAMETERS))
+def test_batch_row_with_a_nan_parameter_stays_in_its_row(k):
+    """A NaN parameter gives NaN tables in its row only (the one-design kernel's NaNs), and
+    a row of NaNs all-NaN tables; no exception, no floating-point warning."""
+    rng = np.random.default_rng(1224)
+    grid = grid_terms(DEFAULT_MACH, DEFAULT_ALPHA_DEG)
+    P = _parameter_rows(rng, 7)
+    clean = aero_tables_batch(P, grid)
+    P[2] = np.nan
+    P[4, k] = np.nan
+    with warnings.catch_warnings(), np.errstate(all="raise"):
+        warnings.simplefilter("error")
+        batch = aero_tables_batch(P, grid)
+    assert np.isnan(batch[0][4]).any()  # every parameter enters some drag
+    for got, ref in zip(batch, aero_tables(P[4], grid), strict=True):
+        assert np.array_equal(got[4], ref, equal_nan=True)
+    for got, before in zip(batch, clean, strict=True):
+        assert np.isnan(got[2]).all()
+        others = [0, 1, 3, 5, 6]
+        assert np.all(np.isfinite(got[others]))
+        assert np.array_equal(got[others], before[others])
+
+
+def test_batch_of_no_design_and_wrong_inputs():
+    grid = grid_terms(DEFAULT_MACH, DEFAULT_ALPHA_DEG)
+    cd, cl, s_ref = aero_tables_batch(np.empty((0, len(PARAMETERS))), grid)
+    assert cd.shape == (0, 3, 2, len(DEFAULT_MACH), len(DEFAULT_ALPHA_DEG))
+    assert cl.shape == (0, 3, len(DEFAULT_MACH), len(DEFAULT_ALPHA_DEG))
+    assert s_ref.shape == (0, 3)
+    P = _parameter_rows(np.random.default_rng(3), 2)
+    with pytest.raises(TypeError, match="real"):
+        aero_tables_batch(P.astype(complex), grid)
+    with pytest.raises(ValueError, match="18"):
+        aero_tables_batch(P[:, :-1], grid)
