@@ -7,8 +7,9 @@ up to +-2 % of its range, the motor pair varied over the catalog's neighbours):
 1. the whole model's evaluation (``model.run_solve_nonlinear`` of the population model:
    every discipline, the tables, the flight, the transfers), per design;
 2. the kernels' own time inside those same evaluations: the compiled flight kernel of the
-   batch (``simulate_kernel_batch``) and the aerodynamic build-up (``aero_tables``), timed
-   by wrapping them for the run, per design;
+   batch (``simulate_kernel_batch``) and the aerodynamic build-up (``aero_tables_batch``
+   of the population's changed rows, and ``aero_tables`` should a one-design component
+   run), timed by wrapping them for the run, per design;
 3. their ratio (the model's overhead over its physics) and, beside them, the same design
    evaluated one at a time in the single-design model, per design;
 4. numba's thread count and threading layer, the machine's cores and load average, and
@@ -73,7 +74,11 @@ class KernelClock:
 
         self.wall = 0.0
         self.cpu = 0.0
-        self._targets = [(kernel, "simulate_kernel_batch"), (aero_tables_comp, "aero_tables")]
+        self._targets = [
+            (kernel, "simulate_kernel_batch"),
+            (aero_tables_comp, "aero_tables"),
+            (aero_tables_comp, "aero_tables_batch"),
+        ]
         self._saved = []
 
     def __enter__(self):

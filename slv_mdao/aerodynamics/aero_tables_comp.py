@@ -7,7 +7,12 @@ import openmdao.api as om
 
 from slv_mdao.adapter import exclude_from_check_partials
 from slv_mdao.aerodynamics.body_buildup import launcher_aero_tables
-from slv_mdao.aerodynamics.buildup_kernel import PARAMETERS, aero_tables, grid_terms
+from slv_mdao.aerodynamics.buildup_kernel import (
+    PARAMETERS,
+    aero_tables,
+    aero_tables_batch,
+    grid_terms,
+)
 from slv_mdao.aerodynamics.grids import CONFIGURATIONS, DEFAULT_ALPHA_DEG, DEFAULT_MACH
 from slv_mdao.data.geometry import PAYLOAD_SECTION_LENGTH
 from slv_mdao.population import declare_n_designs, design_shape
@@ -70,12 +75,12 @@ class AeroTablesComp(om.ExplicitComponent):
     (compiled loops, about 0.05 ms on the default grids), which gives the numpy build-up's
     tables bit for bit; complex-stepped inputs through the numpy build-up (about 0.3 ms).
 
-    At ``n_designs > 1`` the same single-geometry build-up runs design by design, in a
-    Python loop over the rows (not a compiled batch: the build-up's transcendental
-    functions are numpy calls on purpose, see :mod:`~slv_mdao.aerodynamics.buildup_kernel`),
-    so row ``i`` is the one-design component's tables at design ``i``, bit for bit. Only
-    the rows whose geometry changed since the previous call are rebuilt (the reuse of the
-    one-design component, per design).
+    At ``n_designs > 1`` the rows whose geometry changed since the previous call (the reuse
+    of the one-design component, per design; a row holding a NaN is rebuilt every time) are
+    built together, in one call of
+    :func:`~slv_mdao.aerodynamics.buildup_kernel.aero_tables_batch` (about 0.02 ms per
+    design at N = 100), whose row ``i`` is the one-design component's tables at design
+    ``i``, bit for bit; complex-stepped rows go through the numpy build-up, row by row.
     """
 
     def initialize(self):
@@ -218,22 +223,20 @@ class AeroTablesComp(om.ExplicitComponent):
         outputs["reference_area"] = s_ref
 
     def _compute_rows(self, inputs, outputs):
-        """:meth:`compute` of N designs: the single-geometry build-up of each changed row."""
+        """:meth:`compute` of N designs: the changed rows rebuilt together, the others reused."""
         n = self.options["n_designs"]
         p = self._parameter_rows(inputs)
         cached = self._rows
         if cached is None or cached[0].dtype != p.dtype:
-            n_m, n_a = len(self.options["mach"]), len(self.options["alpha_deg"])
-            cd = np.empty((n, _N_CONFIG, 2, n_m, n_a), dtype=p.dtype)
-            cl = np.empty((n, _N_CONFIG, n_m, n_a), dtype=p.dtype)
-            s_ref = np.empty((n, _N_CONFIG), dtype=p.dtype)
-            changed = range(n)
+            changed = np.arange(n)
         else:
             last, cd, cl, s_ref = cached
             # NaN != NaN: a row holding a NaN is rebuilt every time, as at N = 1
-            changed = np.flatnonzero(np.any(p != last, axis=1)).tolist()
-        for i in changed:
-            cd[i], cl[i], s_ref[i] = self._build_row(p[i])
+            changed = np.flatnonzero(np.any(p != last, axis=1))
+        if changed.size == n:
+            cd, cl, s_ref = self._build_rows(p)
+        elif changed.size:
+            cd[changed], cl[changed], s_ref[changed] = self._build_rows(p[changed])
         self._rows = (p, cd, cl, s_ref)
         outputs["CD"] = cd
         outputs["CL"] = cl
@@ -251,13 +254,19 @@ class AeroTablesComp(om.ExplicitComponent):
                 columns.append(np.reshape(inputs[name], (n,)))
         return np.stack(columns, axis=1)
 
-    def _build_row(self, p: np.ndarray):
-        """One design's tables from its parameter row (transition half-angle in deg)."""
-        p = p.copy()
+    def _build_rows(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The tables of designs from their parameter rows (K, P), transition angle in deg.
+
+        Real rows: one call of the compiled batch build-up; complex-stepped rows: the numpy
+        build-up, row by row. Returns CD (K, 3, 2, n_mach, n_alpha), CL (K, 3, n_mach,
+        n_alpha) and the reference areas (K, 3).
+        """
         if np.iscomplexobj(p):
-            return self._build_reference(self._row_inputs(p))
-        p[_ANGLE] = p[_ANGLE] * (np.pi / 180.0)
-        return aero_tables(p, self._grid)
+            tables = [self._build_reference(self._row_inputs(row)) for row in p]
+            return tuple(np.stack(t) for t in zip(*tables, strict=True))
+        p = p.copy()
+        p[:, _ANGLE] = p[:, _ANGLE] * (np.pi / 180.0)
+        return aero_tables_batch(p, self._grid)
 
     @staticmethod
     def _row_inputs(p: np.ndarray) -> dict[str, np.ndarray]:

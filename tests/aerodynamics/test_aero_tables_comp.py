@@ -249,8 +249,8 @@ def test_only_the_changed_rows_are_rebuilt(monkeypatch):
     batch = _batch(rows)
     comp = batch.model.aero
     built = []
-    real = comp._build_row
-    monkeypatch.setattr(comp, "_build_row", lambda p: built.append(p.copy()) or real(p))
+    real = comp._build_rows
+    monkeypatch.setattr(comp, "_build_rows", lambda p: built.extend(p.copy()) or real(p))
     batch.run_model()
     # nothing changed: every row reused but the one holding a NaN (NaN != NaN, as at N = 1)
     assert len(built) == 1 and np.isnan(built[0]).any()
@@ -264,6 +264,45 @@ def test_only_the_changed_rows_are_rebuilt(monkeypatch):
     for name in ("CD", "CL", "reference_area"):
         np.testing.assert_array_equal(batch.get_val(name)[1], fresh.get_val(name))
         np.testing.assert_array_equal(batch.get_val(name)[2], _problem(rows[2]).get_val(name))
+
+
+def test_the_changed_rows_are_built_in_one_batch_call(monkeypatch):
+    """Real rows: one call of the batch build-up per compute, none of the one-design one."""
+    from slv_mdao.aerodynamics import aero_tables_comp
+
+    rows = _random_geometries(6, seed=9)
+    batch = _batch(rows)
+    names = ("CD", "CL", "reference_area")
+    expected = {name: batch.get_val(name).copy() for name in names}
+    fresh = [_problem({**rows[i], "nose_length": 2.6}) for i in (1, 3)]
+    calls = {"batch": [], "single": 0}
+    real = aero_tables_comp.aero_tables_batch
+
+    def counted(p, grid):
+        calls["batch"].append(len(p))
+        return real(p, grid)
+
+    def single(*args):
+        calls["single"] += 1
+        raise AssertionError("the one-design kernel ran in a population model")
+
+    monkeypatch.setattr(aero_tables_comp, "aero_tables_batch", counted)
+    monkeypatch.setattr(aero_tables_comp, "aero_tables", single)
+    comp = batch.model.aero
+    comp._rows = None  # as at the first call: every row built
+    batch.run_model()
+    assert calls["batch"] == [6]
+    for name, value in expected.items():
+        np.testing.assert_array_equal(batch.get_val(name), value)
+    for length in (2.5, 2.6):  # two designs changed (with the NaN row): one call of three rows
+        nose = batch.get_val("nose_length")
+        nose[[1, 3]] = length
+        batch.set_val("nose_length", nose)
+        batch.run_model()
+    assert calls == {"batch": [6, 3, 3], "single": 0}
+    for i, one in zip((1, 3), fresh, strict=True):
+        for name in names:
+            np.testing.assert_array_equal(batch.get_val(name)[i], one.get_val(name))
 
 
 def test_complex_step_of_n_designs_is_each_design_s():
