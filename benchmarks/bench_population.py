@@ -9,7 +9,7 @@ up to +-2 % of its range, the motor pair varied over the catalog's neighbours):
 2. the kernels' own time inside those same evaluations: the compiled flight kernel of the
    batch (``simulate_kernel_batch``) and the aerodynamic build-up (``aero_tables_batch``
    of the population's changed rows, and ``aero_tables`` should a one-design component
-   run), timed by wrapping them for the run, per design;
+   run), timed by wrapping them for the run, per design, and the build-up's share;
 3. their ratio (the model's overhead over its physics) and, beside them, the same design
    evaluated one at a time in the single-design model, per design;
 4. numba's thread count and threading layer, the machine's cores and load average, and
@@ -66,7 +66,11 @@ def designs(case, n: int, seed: int = 1) -> list[dict]:
 
 
 class KernelClock:
-    """Wall and CPU time spent in the flight and aerodynamic kernels while it is on."""
+    """Wall and CPU time spent in the flight and aerodynamic kernels while it is on.
+
+    ``wall`` and ``cpu`` are both kernels' time, ``aero_wall`` and ``aero_cpu`` the
+    aerodynamic build-up's share of it.
+    """
 
     def __init__(self) -> None:
         from slv_mdao.aerodynamics import aero_tables_comp
@@ -74,18 +78,20 @@ class KernelClock:
 
         self.wall = 0.0
         self.cpu = 0.0
-        self._targets = [
-            (kernel, "simulate_kernel_batch"),
-            (aero_tables_comp, "aero_tables"),
-            (aero_tables_comp, "aero_tables_batch"),
+        self.aero_wall = 0.0
+        self.aero_cpu = 0.0
+        self._targets = [  # (module, kernel, whether it is the aerodynamic build-up)
+            (kernel, "simulate_kernel_batch", False),
+            (aero_tables_comp, "aero_tables", True),
+            (aero_tables_comp, "aero_tables_batch", True),
         ]
         self._saved = []
 
     def __enter__(self):
-        for module, name in self._targets:
+        for module, name, aero in self._targets:
             real = getattr(module, name)
             self._saved.append((module, name, real))
-            setattr(module, name, self._timed(real))
+            setattr(module, name, self._timed(real, aero))
         return self
 
     def __exit__(self, *exc) -> None:
@@ -93,14 +99,18 @@ class KernelClock:
             setattr(module, name, real)
         self._saved = []
 
-    def _timed(self, real):
+    def _timed(self, real, aero: bool):
         def timed(*args, **kwargs):
             w0, c0 = time.perf_counter(), time.process_time()
             try:
                 return real(*args, **kwargs)
             finally:
-                self.wall += time.perf_counter() - w0
-                self.cpu += time.process_time() - c0
+                wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+                self.wall += wall
+                self.cpu += cpu
+                if aero:
+                    self.aero_wall += wall
+                    self.aero_cpu += cpu
 
         return timed
 
@@ -125,7 +135,7 @@ def main() -> None:
     ev = BatchEvaluator(ref, lambda n: build_problem(case, n_designs=n), size=a.n)
     ev.evaluate(pop)  # build and warm
     assert ev.population_model, ev.refused
-    model_w, model_c, kern_w, kern_c = [], [], [], []
+    model_w, model_c, kern_w, kern_c, aero_w, aero_c = [], [], [], [], [], []
     for _ in range(a.repeats):
         # a changed geometry each time, so that the tables are rebuilt as in a GA
         for d in pop:
@@ -137,6 +147,8 @@ def main() -> None:
             model_c.append(time.process_time() - c0)
         kern_w.append(clock.wall)
         kern_c.append(clock.cpu)
+        aero_w.append(clock.aero_wall)
+        aero_c.append(clock.aero_cpu)
     failed = sum(exc is not None for _, exc in out)
     single_w = []
     one = BatchEvaluator(ref, lambda n: build_problem(case, n_designs=n), size=1)
@@ -155,6 +167,9 @@ def main() -> None:
     print(f"{per(model_c):.3f} ms CPU")
     print(
         f"2. kernels' own time, per design  : {per(kern_w):7.3f} ms wall, {per(kern_c):.3f} ms CPU"
+    )
+    print(
+        f"   of which aerodynamic tables    : {per(aero_w):7.3f} ms wall, {per(aero_c):.3f} ms CPU"
     )
     ratio_w = statistics.median(model_w) / statistics.median(kern_w)
     ratio_c = statistics.median(model_c) / statistics.median(kern_c)
