@@ -26,12 +26,13 @@ one call, each row bit for bit :func:`aero_tables` of that design: the same nump
 the designs' stacked operands, contiguous arrays of (N,) for the reference's scalar operands
 and (N, 3), (N, 3, n_mach) for its arrays (numpy's loops give an element the same bits
 whatever the array's length and the element's place in it; checked element by element on
-this machine for every function involved, where the ufuncs of arrays even give the C
-library's bits), then the same two compiled loops, design by design. The one scalar power of
-the reference, ``(length / roughness) ** 1.053`` on numpy float64 scalars, is the C library's
-``pow`` there; the batch computes it in its compiled geometry loop, which calls the same
-``pow``, rather than with the array ufunc ``power``, which numpy may vectorise (SIMD) on
-other hardware. The tests hold every row equal to :func:`aero_tables` on random geometries.
+this machine for every function involved, whose array ufuncs there even gave the C
+library's bits, unlike numpy's ``tanh``), then the same two compiled loops, design by
+design. The one scalar power of the reference, ``(length / roughness) ** 1.053`` on numpy
+float64 scalars, is the C library's ``pow`` there; the batch computes it in its compiled
+geometry loop, which calls the same ``pow``, rather than with the array ufunc ``power``,
+which numpy may vectorise (SIMD) on other hardware. The tests hold every row equal to
+:func:`aero_tables` on random geometries.
 """
 
 from __future__ import annotations
