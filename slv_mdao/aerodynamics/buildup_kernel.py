@@ -270,14 +270,16 @@ def _fill_tables(
                 cd_out[c, 1, i, j] = cn * sa + ca_on * ca
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _geometry_batch(P, ogive_wetted, ogive_planform, tan_t, sin_t):
     """:func:`_geometry` of each row of ``P`` (N, 18), and the roughness ratios' powers.
 
     Returns the (N, 3, 8) scalars, the (N, 3, 3) annulus areas, their (N, 3) numbers and
     the (N, 3) ``(length / roughness) ** 1.053`` of the configurations. That power is a
     float64 scalar ``**`` in :func:`aero_tables`, which numpy computes with the C library's
-    ``pow``, as compiled code does (not with the ufunc ``power`` of arrays).
+    ``pow``, as compiled code does (not with the ufunc ``power`` of arrays); its division
+    is numpy's too (``error_model``: a zero roughness gives ``inf``, as there, not an
+    exception; :func:`_fill_geometry` keeps its own, as in :func:`aero_tables`).
     """
     n = P.shape[0]
     geo = np.empty((n, 3, 8))

@@ -145,6 +145,35 @@ def test_batch_row_with_a_nan_parameter_stays_in_its_row(k):
         assert np.array_equal(got[others], before[others])
 
 
+@pytest.mark.parametrize("value", [0.0, -1.0, np.inf, 1e-300, 1e300])
+def test_batch_at_extreme_parameters_is_the_one_design_kernel(value):
+    """Each parameter at an extreme value: the row that ``aero_tables`` builds (``inf`` and
+    NaN included, a zero roughness among them) is built alike; the batch raises only where
+    ``aero_tables`` raises (a zero diameter or angle)."""
+    grid = grid_terms(DEFAULT_MACH, DEFAULT_ALPHA_DEG)
+    base = _parameter_rows(np.random.default_rng(5), 1)[0]
+    built = []
+    for k in range(len(PARAMETERS)):
+        p = base.copy()
+        p[k] = value
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            try:
+                single = aero_tables(p, grid)
+            except ZeroDivisionError:
+                with pytest.raises(ZeroDivisionError):
+                    aero_tables_batch(p[None], grid)
+                continue
+        built.append((p, single))
+    assert len(built) >= len(PARAMETERS) - 3
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        batch = aero_tables_batch(np.array([p for p, _ in built]), grid)
+    for i, (_, single) in enumerate(built):
+        for got, ref in zip(batch, single, strict=True):
+            assert np.array_equal(got[i], ref, equal_nan=True)
+
+
 def test_batch_of_no_design_and_wrong_inputs():
     grid = grid_terms(DEFAULT_MACH, DEFAULT_ALPHA_DEG)
     cd, cl, s_ref = aero_tables_batch(np.empty((0, len(PARAMETERS))), grid)
