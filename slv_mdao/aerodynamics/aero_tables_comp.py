@@ -233,10 +233,13 @@ class AeroTablesComp(om.ExplicitComponent):
             last, cd, cl, s_ref = cached
             # NaN != NaN: a row holding a NaN is rebuilt every time, as at N = 1
             changed = np.flatnonzero(np.any(p != last, axis=1))
-        if changed.size == n:
-            cd, cl, s_ref = self._build_rows(p)
-        elif changed.size:
-            cd[changed], cl[changed], s_ref[changed] = self._build_rows(p[changed])
+        if changed.size:
+            whole = changed.size == n
+            built = self._build_rows(p if whole else p[changed])
+            if whole:  # the batch's own arrays, no copy
+                cd, cl, s_ref = built
+            else:
+                cd[changed], cl[changed], s_ref[changed] = built
         self._rows = (p, cd, cl, s_ref)
         outputs["CD"] = cd
         outputs["CL"] = cl

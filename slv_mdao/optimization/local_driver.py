@@ -37,6 +37,33 @@ from slv_mdao.optimization.driver import RobustPymooDriver
 from slv_mdao.optimization.lockstep import LocalResult, minimize_lockstep
 
 
+def _to_driver(meta: Mapping[str, Any], value: Any) -> np.ndarray:
+    """A design variable's model value in driver units: ``(x + adder) * scaler``."""
+    v = np.atleast_1d(np.asarray(value, dtype=float)).copy()
+    if meta.get("total_adder") is not None:
+        v = v + meta["total_adder"]
+    if meta.get("total_scaler") is not None:
+        v = v * meta["total_scaler"]
+    return v
+
+
+def _box(dv_meta: Mapping[str, Mapping[str, Any]]):
+    """Each continuous entry (name, index, pymoo key) and its driver-scaled bounds."""
+    entries, lo, hi = [], [], []
+    for name, meta in dv_meta.items():
+        size = int(meta["size"])
+        if size == 0:  # a discrete variable (a motor index) stays as the model holds it
+            continue
+        # the model's metadata holds the bounds in model units
+        lower = np.broadcast_to(_to_driver(meta, meta["lower"]), (size,))
+        upper = np.broadcast_to(_to_driver(meta, meta["upper"]), (size,))
+        for i in range(size):
+            entries.append((name, i, pymoo_variable_name(name, i)))
+            lo.append(lower[i])
+            hi.append(upper[i])
+    return entries, np.array(lo), np.array(hi)
+
+
 class LockstepSLSQPDriver(RobustPymooDriver):
     """SLSQP (SciPy's) from every start at once, through the driver's batched evaluations.
 
@@ -88,32 +115,6 @@ class LockstepSLSQPDriver(RobustPymooDriver):
         """``LockstepSLSQPDriver`` in recorded case names."""
         return "LockstepSLSQPDriver"
 
-    def _box(self) -> tuple[list[tuple[str, int, str]], np.ndarray, np.ndarray]:
-        """Each continuous entry (name, index, pymoo key) and its driver-scaled bounds."""
-        entries, lo, hi = [], [], []
-        for name, meta in self._dv_meta.items():
-            size = int(meta["size"])
-            if size == 0:  # a discrete variable (a motor index) stays as the model holds it
-                continue
-            # the model's metadata holds the bounds in model units
-            lower = np.broadcast_to(self._scaled(name, meta["lower"]), (size,))
-            upper = np.broadcast_to(self._scaled(name, meta["upper"]), (size,))
-            for i in range(size):
-                entries.append((name, i, pymoo_variable_name(name, i)))
-                lo.append(lower[i])
-                hi.append(upper[i])
-        return entries, np.array(lo), np.array(hi)
-
-    def _scaled(self, name: str, value: Any) -> np.ndarray:
-        """A design variable's model value in driver units: ``(x + adder) * scaler``."""
-        meta = self._dv_meta[name]
-        v = np.atleast_1d(np.asarray(value, dtype=float)).copy()
-        if meta.get("total_adder") is not None:
-            v = v + meta["total_adder"]
-        if meta.get("total_scaler") is not None:
-            v = v * meta["total_scaler"]
-        return v
-
     def search(self) -> bool:
         """The initial evaluation, then SLSQP from every start in lockstep.
 
@@ -126,19 +127,20 @@ class LockstepSLSQPDriver(RobustPymooDriver):
         with RecordingDebugging(self.driver_name(), self.iter_count, self):
             self.run_evaluation(prob.model.run_solve_nonlinear)
             self.iter_count += 1
-        entries, lo, hi = self._box()
+        dv_meta = problem_of(self).model.get_design_vars()  # model units, with the scaling
+        entries, lo, hi = _box(dv_meta)
         span = np.where(hi > lo, hi - lo, 1.0)
         discrete = {
             pymoo_variable_name(n, 0): int(np.ravel(prob.get_val(n))[0])
-            for n, m in self._dv_meta.items()
+            for n, m in dv_meta.items()
             if m["size"] == 0
         }
-        current = {
-            n: self._scaled(n, prob.get_val(n)) for n, m in self._dv_meta.items() if m["size"]
-        }
+        current = {n: _to_driver(m, prob.get_val(n)) for n, m in dv_meta.items() if m["size"]}
         x0 = []
         for start in self.starts:
-            scaled = {n: self._scaled(n, start[n]) if n in start else current[n] for n in current}
+            scaled = {
+                n: _to_driver(dv_meta[n], start[n]) if n in start else current[n] for n in current
+            }
             x = np.array([scaled[n][i] for n, i, _ in entries])
             x0.append(np.clip((x - lo) / span, 0.0, 1.0))
         keys = [k for _, _, k in entries]
@@ -161,12 +163,9 @@ class LockstepSLSQPDriver(RobustPymooDriver):
             x = np.clip(lo + span * r.x, lo, hi) if r.x.size == len(keys) else lo
             point: dict[str, np.ndarray] = {}
             for (name, i, _), v in zip(entries, x, strict=True):
-                meta = self._dv_meta[name]
-                size = int(meta["size"])
-                arr = point.setdefault(name, np.zeros(size))
-                arr[i] = v
+                point.setdefault(name, np.zeros(int(dv_meta[name]["size"])))[i] = v
             for name, arr in point.items():  # back to model units
-                meta = self._dv_meta[name]
+                meta = dv_meta[name]
                 if meta.get("total_scaler") is not None:
                     arr /= meta["total_scaler"]
                 if meta.get("total_adder") is not None:

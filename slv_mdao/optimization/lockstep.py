@@ -83,6 +83,13 @@ def _key(f: float, g: np.ndarray, tol: float) -> tuple[float, float]:
     return (viol, f) if viol > 0.0 else (0.0, f)
 
 
+def _clean(value: tuple, opts: dict) -> tuple[float, np.ndarray]:
+    """A point's value with a failed design's non-finite entries replaced (SLSQP's view)."""
+    f, g = value
+    f = float(f) if np.isfinite(f) else opts["failed_f"]
+    return f, np.where(np.isfinite(g), g, opts["failed_g"])
+
+
 class _Problem:
     """One SLSQP problem: its thread's side of the protocol."""
 
@@ -133,7 +140,7 @@ class _Problem:
         pts = base + [x for _, hi, lo in steps for x in (hi, lo) if x is not None]
         vals = self._ask(pts)
         if known is None:
-            f0, g0 = self._clean(vals[0])
+            f0, g0 = _clean(vals[0], self.opts)
             vals = vals[1:]
         else:
             f0, g0 = known[0], known[1]
@@ -142,10 +149,11 @@ class _Problem:
             jf = np.empty(self.n)
             jg = np.empty((len(g0), self.n))
             k = 0
+            opts = self.opts
             for i, hi, lo in steps:
-                x_hi, (f_hi, g_hi) = (v, (f0, g0)) if hi is None else (hi, self._clean(vals[k]))
+                x_hi, (f_hi, g_hi) = (v, (f0, g0)) if hi is None else (hi, _clean(vals[k], opts))
                 k += hi is not None
-                x_lo, (f_lo, g_lo) = (v, (f0, g0)) if lo is None else (lo, self._clean(vals[k]))
+                x_lo, (f_lo, g_lo) = (v, (f0, g0)) if lo is None else (lo, _clean(vals[k], opts))
                 k += lo is not None
                 dx = x_hi[i] - x_lo[i]
                 jf[i] = (f_hi - f_lo) / dx
@@ -153,12 +161,6 @@ class _Problem:
             jac = (jf, jg)
         self._cache[key] = (f0, g0, jac)
         return self._cache[key]
-
-    def _clean(self, value: tuple) -> tuple[float, np.ndarray]:
-        """A point's value with a failed design's non-finite entries replaced (SLSQP's view)."""
-        f, g = value
-        f = float(f) if np.isfinite(f) else self.opts["failed_f"]
-        return f, np.where(np.isfinite(g), g, self.opts["failed_g"])
 
     def run(self) -> None:
         from scipy.optimize import minimize
