@@ -127,7 +127,7 @@ class LockstepSLSQPDriver(RobustPymooDriver):
         with RecordingDebugging(self.driver_name(), self.iter_count, self):
             self.run_evaluation(prob.model.run_solve_nonlinear)
             self.iter_count += 1
-        dv_meta = problem_of(self).model.get_design_vars()  # model units, with the scaling
+        dv_meta = prob.model.get_design_vars()  # model units, with the scaling
         entries, lo, hi = _box(dv_meta)
         span = np.where(hi > lo, hi - lo, 1.0)
         discrete = {
