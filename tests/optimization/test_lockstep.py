@@ -53,6 +53,21 @@ def test_lockstep_equals_one_at_a_time():
         assert alone.evaluations == together[j].evaluations
 
 
+def _scipy_slsqp(j: int, start: np.ndarray, fd):
+    """SciPy's own SLSQP on problem ``j`` with the gradients ``fd(v) -> (jf, jg)``."""
+    return minimize(
+        lambda v: _model(j, v)[0],
+        start,
+        jac=lambda v: fd(v)[0],
+        bounds=[(0.0, 1.0)] * 2,
+        method="SLSQP",
+        constraints=[
+            {"type": "ineq", "fun": lambda v: -_model(j, v)[1], "jac": lambda v: -fd(v)[1]}
+        ],
+        options={"maxiter": 60, "ftol": 1e-9},
+    )
+
+
 def test_equals_scipy_slsqp_with_the_same_differences():
     # SciPy's own SLSQP with the same forward differences ends at the same point
     step = 1e-6
@@ -68,17 +83,7 @@ def test_equals_scipy_slsqp_with_the_same_differences():
             jf[i], jg[:, i] = (f - f0) / (e[i] - v[i]), (g - g0) / (e[i] - v[i])
         return jf, jg
 
-    ref = minimize(
-        lambda v: _model(j, v)[0],
-        start,
-        jac=lambda v: fd(v)[0],
-        bounds=[(0.0, 1.0)] * 2,
-        method="SLSQP",
-        constraints=[
-            {"type": "ineq", "fun": lambda v: -_model(j, v)[1], "jac": lambda v: -fd(v)[1]}
-        ],
-        options={"maxiter": 60, "ftol": 1e-9},
-    )
+    ref = _scipy_slsqp(j, start, fd)
     mine = minimize_lockstep(
         lambda pts: [_model(j, x) for _, x in pts], [start], maxiter=60, step=step, restarts=0
     )[0]
@@ -164,17 +169,7 @@ def test_central_differences_equal_scipy_slsqp_with_central_differences():
             jf[i], jg[:, i] = (fh - fl) / (hi[i] - lo[i]), (gh - gl) / (hi[i] - lo[i])
         return jf, jg
 
-    ref = minimize(
-        lambda v: _model(j, v)[0],
-        start,
-        jac=lambda v: fd(v)[0],
-        bounds=[(0.0, 1.0)] * 2,
-        method="SLSQP",
-        constraints=[
-            {"type": "ineq", "fun": lambda v: -_model(j, v)[1], "jac": lambda v: -fd(v)[1]}
-        ],
-        options={"maxiter": 60, "ftol": 1e-9},
-    )
+    ref = _scipy_slsqp(j, start, fd)
     sizes = []
 
     def evaluate(pts):
