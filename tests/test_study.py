@@ -233,6 +233,17 @@ def test_a_point_that_fails_is_a_row_and_never_stops_the_study(tmp_path, monkeyp
     assert study["rows"][0]["status"] == "finished"
 
 
+def _resume(out):
+    """``slv-mdao study --resume OUT --quiet --no-report``, its completed process."""
+    return subprocess.run(
+        [EXE, "study", "--resume", str(out), "--quiet", "--no-report"],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+
+
 @pytest.mark.slow
 def test_a_killed_study_resumes_point_by_point(tmp_path):
     out = tmp_path / "study"
@@ -254,13 +265,7 @@ def test_a_killed_study_resumes_point_by_point(tmp_path):
     partial = json.loads((out / STUDY_JSON).read_text())
     assert not partial["complete"] and 1 <= partial["points_done"] < 3
     kept = first.stat().st_mtime_ns
-    r = subprocess.run(
-        [EXE, "study", "--resume", str(out), "--quiet", "--no-report"],
-        env=env(),
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    r = _resume(out)
     assert r.returncode == 0, r.stderr
     study = json.loads((out / STUDY_JSON).read_text())
     assert study["complete"] and [row["index"] for row in study["rows"]] == [0, 1, 2]
@@ -269,13 +274,7 @@ def test_a_killed_study_resumes_point_by_point(tmp_path):
     assert all(row["status"] == "finished" for row in study["rows"])
     # the wall time counts both sessions, and a finished study resumes to itself
     assert study["wall_time_s"] > partial["wall_time_s"]
-    r = subprocess.run(
-        [EXE, "study", "--resume", str(out), "--quiet", "--no-report"],
-        env=env(),
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    r = _resume(out)
     assert r.returncode == 0, r.stderr
     again = json.loads((out / STUDY_JSON).read_text())
     assert again["rows"] == study["rows"] and again["wall_time_s"] >= study["wall_time_s"]

@@ -620,12 +620,19 @@ def accuracy_band_hits(case: Case, table: Mapping[str, np.ndarray]) -> np.ndarra
     within ``other_apse`` and, for a 3-D flight, the inclination within ``inclination``
     (:func:`~slv_mdao.trajectory.guidance.within_accuracy_band`); a failed flight is not.
     """
+    return band_hits(table, case.accuracy, case.mission["orbit_altitude"])
+
+
+def band_hits(
+    table: Mapping[str, np.ndarray], accuracy: Mapping[str, float], target_altitude: float
+) -> np.ndarray:
+    """:func:`accuracy_band_hits` for a band and target altitude given as such (m, deg)."""
     inside = within_accuracy_band(
         table["final_altitude"],
         table["perigee_altitude"],
         table["apogee_altitude"],
-        case.mission["orbit_altitude"],
-        case.accuracy,
+        target_altitude,
+        accuracy,
         table.get("inclination_error"),
     )
     return inside & (np.asarray(table["status"]) == 0.0)

@@ -33,18 +33,14 @@ from openmdao.core.driver import RecordingDebugging
 from slv_mdao.adapter import problem_of, pymoo_variable_name
 from slv_mdao.feasibility import FEASIBILITY_TOL
 from slv_mdao.model.batch import MAX_BATCH
-from slv_mdao.optimization.driver import RobustPymooDriver
+from slv_mdao.optimization.driver import RobustPymooDriver, _scaled
 from slv_mdao.optimization.lockstep import LocalResult, minimize_lockstep
 
 
 def _to_driver(meta: Mapping[str, Any], value: Any) -> np.ndarray:
     """A design variable's model value in driver units: ``(x + adder) * scaler``."""
-    v = np.atleast_1d(np.asarray(value, dtype=float)).copy()
-    if meta.get("total_adder") is not None:
-        v = v + meta["total_adder"]
-    if meta.get("total_scaler") is not None:
-        v = v * meta["total_scaler"]
-    return v
+    v = np.atleast_1d(np.asarray(value, dtype=float))
+    return np.atleast_1d(_scaled(v, meta.get("total_scaler"), meta.get("total_adder")))
 
 
 def _box(dv_meta: Mapping[str, Mapping[str, Any]]):

@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 
 from slv_mdao import safe_files
 from slv_mdao.names import DISPERSION_SAMPLES_FILE, DISPERSIONS_DIR, DISPERSIONS_FILE
-from slv_mdao.optimization.dispersions import read_samples
+from slv_mdao.optimization.dispersions import band_hits, read_samples
 from slv_mdao.optimization.folder_json import read_folder_json
 
 #: Figure files written in the analysis folder, name -> what.
@@ -144,22 +144,6 @@ def plot_load_histograms(samples: Mapping[str, np.ndarray], summary: Mapping) ->
     return fig
 
 
-def band_hits(samples: Mapping[str, np.ndarray], summary: Mapping) -> np.ndarray:
-    """Which samples end normally inside the summary's accuracy band."""
-    from slv_mdao.trajectory.guidance import within_accuracy_band
-
-    band = summary["accuracy_band"]
-    inside = within_accuracy_band(
-        samples["final_altitude"],
-        samples["perigee_altitude"],
-        samples["apogee_altitude"],
-        band["target_altitude_m"],
-        band,
-        samples.get("inclination_error"),
-    )
-    return inside & (np.asarray(samples["status"]) == 0.0)
-
-
 def plot_perigee_apogee(samples: Mapping[str, np.ndarray], summary: Mapping) -> Figure:
     """Perigee against apogee altitude (km) of every sample, with the accuracy band.
 
@@ -171,7 +155,8 @@ def plot_perigee_apogee(samples: Mapping[str, np.ndarray], summary: Mapping) -> 
     ax = fig.add_subplot()
     rp = samples["perigee_altitude"] * 1e-3
     ra = samples["apogee_altitude"] * 1e-3
-    ok = band_hits(samples, summary)
+    band_m = summary["accuracy_band"]
+    ok = band_hits(samples, band_m, band_m["target_altitude_m"])
     ax.scatter(ra[~ok], rp[~ok], s=4, color="tab:red", alpha=0.5, label="outside the band")
     ax.scatter(ra[ok], rp[ok], s=4, color="tab:green", alpha=0.8, label="within the band")
     band = _band(summary)
