@@ -2,7 +2,9 @@
 
 Prints, for Mach 0.5 to 5, the published and modelled CD of the ISAS M-V and of the V-2,
 the deviation (model/published - 1) and each vehicle's worst deviation, the numbers that
-docs/aerodynamics.md quotes; ``--figure`` also writes ``docs/figures/aero_validation.png``.
+docs/aerodynamics.md quotes, then both bodies through a second published method (McCoy's
+MC DRAG, ``docs/tools/mc_drag.py``) beside the build-up; ``--figure`` also writes
+``docs/figures/aero_validation.png``.
 ``tests/aerodynamics/test_validation.py`` runs the same functions.
 
 Published data (copied with their sources into ``tests/aerodynamics/data``):
@@ -142,6 +144,87 @@ TABLE_MACH = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.4, 1.6, 1.8, 2.0, 2.5, 3
 TABLE_MACH += (4.5, 5.0)
 
 
+def _mc_drag():
+    """McCoy's MC DRAG (``docs/tools/mc_drag.py``), loaded beside this script."""
+    import runpy
+
+    return runpy.run_path(str(Path(__file__).with_name("mc_drag.py")))["mc_drag"]
+
+
+def mc_drag_body(name: str, mach: np.ndarray) -> np.ndarray:
+    """MC DRAG's zero-lift CD of the vehicle's body (no fins) on its cross-section.
+
+    The M-V's spherical cap (0.3 d) enters as a flat meplat of that diameter, which gives
+    it more drag than a cap; the V-2's body keeps its boattail.
+    """
+    mc_drag = _mc_drag()
+    mach = np.asarray(mach, dtype=float)
+    if name == "M-V":
+        g = M_V_GEOMETRY
+        d = g["diameter"]
+        return mc_drag(
+            mach,
+            diameter=d,
+            length=g["length"] / d,
+            nose_length=g["nose_calibers"],
+            meplat=g["bluntness"],
+        )["total"]
+    d = V2_DIAMETER
+    return mc_drag(
+        mach,
+        diameter=d,
+        length=V2_LENGTH / d,
+        nose_length=V2_GEOMETRY["nose_length"] / d,
+        boattail_length=V2_GEOMETRY["boattail_length"] / d,
+        base_diameter=V2_GEOMETRY["base_diameter"] / d,
+    )["total"]
+
+
+def v2_body_and_fins(mach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The build-up's V-2 split into its body (with boattail) and its four fins."""
+    _, parts = tailed_body_zero_lift_drag(np.asarray(mach, dtype=float), **V2_GEOMETRY)
+    fins = parts["fin_friction"] + parts["fin_wave"]
+    return sum(parts.values()) - fins, fins
+
+
+#: Mach numbers of the second method's table
+CROSS_MACH = (0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.5, 3.0, 4.0, 5.0)
+
+
+def render_second_method() -> str:
+    """Both bodies through the build-up and through MC DRAG, beside the published curves."""
+    m = np.array(CROSS_MACH)
+    pub_mv = np.interp(m, *published("M-V"))
+    pub_v2 = np.interp(m, *published("V-2"))
+    mv_b, mv_mc = model_cd0("M-V", m), mc_drag_body("M-V", m)
+    v2_b, fins = v2_body_and_fins(m)
+    v2_mc = mc_drag_body("V-2", m)
+    lines = [
+        "| Mach | M-V published | M-V build-up | M-V MC DRAG | V-2 published "
+        "| V-2 body, build-up | V-2 body, MC DRAG | V-2 fins, build-up |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    dev_b, dev_mc = 100 * (mv_b / pub_mv - 1), 100 * (mv_mc / pub_mv - 1)
+    for i, mach in enumerate(m):
+        lines.append(
+            f"| {mach:.1f} | {pub_mv[i]:.3f} | {mv_b[i]:.3f} ({dev_b[i]:+.0f} %)"
+            f" | {mv_mc[i]:.3f} ({dev_mc[i]:+.0f} %) | {pub_v2[i]:.3f}"
+            f" | {v2_b[i]:.3f} | {v2_mc[i]:.3f} | {fins[i]:.3f} |"
+        )
+    sup = m >= 1.2
+    lines += [
+        "",
+        f"M 1.2-5, M-V: the build-up reads {100 * (mv_b / pub_mv - 1)[sup].min():+.0f} to "
+        f"{100 * (mv_b / pub_mv - 1)[sup].max():+.0f} %, MC DRAG "
+        f"{100 * (mv_mc / pub_mv - 1)[sup].min():+.0f} to "
+        f"{100 * (mv_mc / pub_mv - 1)[sup].max():+.0f} % of the published curve; the two "
+        f"methods' V-2 bodies differ by {100 * (v2_mc / v2_b - 1)[sup].min():+.0f} to "
+        f"{100 * (v2_mc / v2_b - 1)[sup].max():+.0f} %.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
 def render() -> str:
     """The comparison table and the worst deviations, as docs/aerodynamics.md gives them."""
     cols = {}
@@ -173,6 +256,9 @@ def render() -> str:
             f"**{100 * we:+.1f} % at M {wm:.1f}**."
         )
         lines.append("")
+    lines.append("A second method on the same bodies (McCoy's MC DRAG, `docs/tools/mc_drag.py`):")
+    lines.append("")
+    lines.append(render_second_method())
     return "\n".join(lines) + "\n"
 
 

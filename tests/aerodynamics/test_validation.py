@@ -123,3 +123,62 @@ def test_docs_validation_table_is_the_scripts_output():
     assert doc.count(begin) == 1 and doc.count(end) == 1
     block = doc[doc.index(begin) + len(begin) : doc.index(end)]
     assert block == "\n" + TOOL["render"](), "run docs/tools/aero_validation.py and paste it"
+
+
+# ------------------------------------------------------------------ a second method
+MC_DRAG = runpy.run_path(str(Path(__file__).resolve().parents[2] / "docs" / "tools" / "mc_drag.py"))
+
+
+@pytest.mark.parametrize("theta_deg", [10.0, 15.0, 20.0])
+@pytest.mark.parametrize("mach", [1.5, 2.0, 3.0, 4.0])
+def test_mc_drag_cone_head_against_taylor_maccoll(theta_deg, mach):
+    """McCoy's head drag of a sharp cone (RT/R = 1) against the exact cone solution."""
+    from tests.aerodynamics.test_body_buildup import _taylor_maccoll_cone_cp
+
+    exact = _taylor_maccoll_cone_cp(mach, np.deg2rad(theta_deg))
+    tau = 2.0 * np.tan(np.deg2rad(theta_deg))
+    assert MC_DRAG["_head_drag"](mach, tau, 1.0) == pytest.approx(exact, rel=0.17)
+
+
+def test_mc_drag_base_drag_within_the_vacuum_limit():
+    """0 < CD_base <= 2 / (gamma M^2) (base pressure between vacuum and ambient)."""
+    mach = np.linspace(0.5, 5.0, 46)
+    for base in (1.0, 0.75):
+        cd = MC_DRAG["mc_drag"](
+            mach,
+            diameter=2.5,
+            length=12.0,
+            nose_length=2.0,
+            boattail_length=1.0 if base < 1 else 0.0,
+            base_diameter=base,
+        )
+        assert np.all(cd["base"] > 0.0)
+        assert np.all(cd["base"] <= 2.0 / (1.4 * mach**2) * base**2)
+
+
+def test_mc_drag_friction_against_the_build_up_at_sea_level():
+    """Same Reynolds number: equal subsonically, MC DRAG's milder compressibility above.
+
+    MC DRAG's ``(1 + 0.21 M^2)^-0.32`` lowers the turbulent friction less than the
+    build-up's Eckert reference temperature, so its friction is the higher one
+    supersonically: friction is not why it reads the M-V lower.
+    """
+    from slv_mdao.aerodynamics.body_buildup import turbulent_skin_friction
+
+    def theirs(re, mach):
+        return 0.455 / np.log10(re) ** 2.58 * (1.0 + 0.21 * mach**2) ** -0.32
+
+    re = MC_DRAG["SEA_LEVEL_RE_PER_M_PER_MACH"] * 0.6 * 30.0
+    assert theirs(re, 0.6) == pytest.approx(float(turbulent_skin_friction(re, 0.6)), rel=0.03)
+    for mach in (2.0, 4.0):
+        re = MC_DRAG["SEA_LEVEL_RE_PER_M_PER_MACH"] * mach * 30.0
+        assert theirs(re, mach) > float(turbulent_skin_friction(re, mach))
+
+
+def test_second_method_reads_the_m_v_body_low_as_well():
+    """docs/aerodynamics.md, "A second method": a clean M-V body is far below its curve."""
+    mach = np.array([1.2, 1.4, 1.6, 1.8, 2.0, 2.5])
+    pub = np.interp(mach, *published("M-V"))
+    assert np.all(TOOL["mc_drag_body"]("M-V", mach) / pub - 1 < -0.15)
+    v2_body, _ = TOOL["v2_body_and_fins"](mach)
+    assert np.all(np.abs(TOOL["mc_drag_body"]("V-2", mach) / v2_body - 1) <= 0.10)
