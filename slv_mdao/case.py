@@ -66,6 +66,7 @@ from slv_mdao.data.parameters import (
     VARIABLE_RANGES,
 )
 from slv_mdao.data.ranges import Range
+from slv_mdao.data.reliability import MODES_BY_NAME, POINT_RANGE, PROBABILITY_RANGE
 from slv_mdao.data.textfile import read_text
 from slv_mdao.errors import InputError
 from slv_mdao.names import (
@@ -295,6 +296,16 @@ class Case:
     #: ``[mission.accuracy]``: the 3-sigma injection-accuracy band (m, m, deg;
     #: :data:`slv_mdao.data.guidance.ACCURACY_DEFAULTS`)
     accuracy: dict[str, float] = field(default_factory=lambda: dict(ACCURACY_DEFAULTS))
+    #: ``[reliability]``: ``probability`` (the required probability of landing in the
+    #: band, or None) and ``points`` (failure mode -> ``[dispersions]`` key -> coordinate
+    #: in standard deviations; :mod:`slv_mdao.data.reliability`); empty: a deterministic
+    #: design
+    reliability: dict[str, Any] = field(default_factory=dict)
+
+    def reliability_modes(self) -> tuple[str, ...]:
+        """The failure modes whose shifted points the case gives, in the order of B1-B4."""
+        points = self.reliability.get("points", {})
+        return tuple(m for m in MODES_BY_NAME if m in points)
 
     def guidance_options(self) -> dict[str, Any] | None:
         """The flight's ``guidance`` option: None in open loop, else the settings and target."""
@@ -402,6 +413,38 @@ class Case:
             case,
             cli_parameters=self.cli_parameters,
             limit_sources=self.limit_sources,
+            overrides=self.overrides,
+        )
+
+    def with_reliability(
+        self, probability: float | None, points: dict[str, dict[str, float]]
+    ) -> Case:
+        """A copy whose ``[reliability]`` is ``probability`` and these shifted ``points``.
+
+        Parameters
+        ----------
+        probability : float or None
+            The required probability of landing in the band (None: not recorded).
+        points : dict
+            Failure mode -> ``[dispersions]`` key -> coordinate in standard deviations
+            (an empty dict: the deterministic design).
+        """
+        doc = copy.deepcopy(self.document)
+        table: dict[str, Any] = {}
+        if probability is not None:
+            table["probability"] = float(probability)
+        if points:
+            table["points"] = {m: {k: float(u) for k, u in p.items()} for m, p in points.items()}
+        doc.pop("reliability", None)
+        if table:
+            doc["reliability"] = table
+        case = parse_case(doc, self.source, allow_import=self.allow_import)
+        # the limits both know keep where they came from (a command line's stays so)
+        sources = {k: self.limit_sources.get(k, v) for k, v in case.limit_sources.items()}
+        return replace(
+            case,
+            cli_parameters=self.cli_parameters,
+            limit_sources=sources,
             overrides=self.overrides,
         )
 
@@ -625,6 +668,7 @@ def parse_case(
             "dispersions",
             "range",
             "guidance",
+            "reliability",
         }
     )
     title = top.get("title", "untitled case", (str,), "a string")
@@ -635,8 +679,15 @@ def parse_case(
     initial_motors = _parse_design(source, top.get("design"), candidates)
     variables = _parse_variables(source, top.get("variables"))
     corridor = _parse_range(source, top.get("range", None), "site" in data)
+    reliability = _parse_reliability(source, top.get("reliability", None), "site" in data)
     constraints, limit_sources, active = _parse_constraints(
-        source, top.get("constraints"), targets, mission, corridor
+        source,
+        top.get("constraints"),
+        targets,
+        mission,
+        corridor,
+        tuple(m for m in MODES_BY_NAME if m in reliability.get("points", {})),
+        accuracy,
     )
     objective = _parse_objective(source, top.get("objective", {"name": "gross_mass"}), allow_import)
     model = _parse_model(source, top.get("model", {}))
@@ -672,6 +723,7 @@ def parse_case(
         range=corridor,
         guidance=guidance,
         accuracy=accuracy,
+        reliability=reliability,
     )
 
 
@@ -827,6 +879,48 @@ def _parse_accuracy(source: str, mission: Any) -> dict[str, float]:
     }
     reader.finish()
     return accuracy
+
+
+def _parse_reliability(source: str, table: Any, has_site: bool) -> dict[str, Any]:
+    """``[reliability]``: the required probability and the failure modes' shifted points.
+
+    ``probability`` (optional) is what ``optimize --reliability`` aims at; each
+    ``[reliability.points.<mode>]`` table (a mode of
+    :data:`~slv_mdao.data.reliability.FAILURE_MODES`) gives the shifted point of that
+    mode's constraint, ``<[dispersions] key> = u`` in standard deviations (keys not given:
+    0, the nominal value). The shifted flights are those of the 2-D model.
+    """
+    if table is None:
+        return {}
+    reader = _Reader(source, table, "reliability")
+    reader.check_known({"probability", "points"})
+    if has_site:
+        raise InputError(
+            source,
+            "reliability",
+            "[reliability]",
+            "applies to the 2-D flight (no [site]): its shifted flights are flown by the 2-D "
+            "kernel, as the closed-loop guidance is",
+        )
+    out: dict[str, Any] = {"probability": None, "points": {}}
+    if "probability" in reader.table:
+        out["probability"] = reader.number("probability", rng=PROBABILITY_RANGE)
+    points = reader.get("points", {}, (dict,), "a table of [reliability.points.<mode>] tables")
+    modes = _Reader(source, points, "reliability.points")
+    modes.check_known(set(MODES_BY_NAME))
+    for mode in MODES_BY_NAME:
+        if mode not in points:
+            continue
+        sub = modes.get(mode, types=(dict,), what="a table of <[dispersions] key> = sigmas")
+        coords = _Reader(source, sub, f"reliability.points.{mode}")
+        coords.check_known(set(DISPERSION_BY_KEY))
+        out["points"][mode] = {
+            key: coords.number(key, positive=False, rng=POINT_RANGE) for key in list(sub)
+        }
+        coords.finish()
+    modes.finish()
+    reader.finish()
+    return out
 
 
 def _parse_dispersions(source: str, table: Any) -> dict[str, float]:
@@ -1236,6 +1330,8 @@ def _parse_constraints(
     targets: str,
     mission: dict[str, float],
     corridor: dict[str, Any] | None = None,
+    reliability_modes: tuple[str, ...] = (),
+    accuracy: dict[str, float] | None = None,
 ):
     """Effective limits of the constraints that apply in the target mode.
 
@@ -1255,6 +1351,8 @@ def _parse_constraints(
         mission.get("max_eccentricity"),
         mission.get("inclination_tolerance"),
         corridor,
+        reliability_modes,
+        accuracy,
     )
     for key in con_r.table:
         if targets not in BY_LIMIT[key].modes:
@@ -1274,6 +1372,13 @@ def _parse_constraints(
                 con_r.table[key],
                 "applies with a [range] that declares it (azimuth_band for R1, keepout for R2)",
             )
+        if BY_LIMIT[key].source == "reliability" and key not in derived:
+            raise InputError(
+                source,
+                f"constraints.{key}",
+                con_r.table[key],
+                "applies with the [reliability.points] table of its failure mode",
+            )
     limits: dict[str, float] = {}
     sources: dict[str, str] = {}
     active = active_constraints(targets, {**derived, **con_r.table})
@@ -1283,7 +1388,7 @@ def _parse_constraints(
         if c.limit in con_r.table:
             limits[c.limit] = con_r.number(c.limit, rng=c.limit_valid)
             sources[c.limit] = "case file"
-        elif c.source in ("mission", "range"):
+        elif c.source in ("mission", "range", "reliability"):
             limits[c.limit] = derived[c.limit]
             sources[c.limit] = c.source
             con_r.used.add(c.limit)

@@ -80,6 +80,11 @@ CAPABILITY_DIR = "capability"
 DISPERSIONS_FILE = "dispersions.json"
 DISPERSIONS_DIR = "dispersions"
 DISPERSION_SAMPLES_FILE = "samples.csv"
+#: ``slv-mdao optimize --reliability P``: the summary of the cycles (JSON) in the output
+#: folder, each cycle a run folder (``cycle-<k>/``) with its calibration samples (CSV).
+RELIABILITY_FILE = "reliability.json"
+RELIABILITY_CYCLE_DIR = "cycle-{k}"
+RELIABILITY_CALIBRATION_FILE = "calibration.csv"
 #: The non-dominated designs of a multi-objective run (CSV) and its front figure.
 PARETO_FILE = "pareto.csv"
 PARETO_FIGURE = "pareto.png"

@@ -13,6 +13,7 @@ import pytest
 
 from slv_mdao.cli.main import main
 from slv_mdao.names import CERTIFICATE_FILE, RESULT_FILE, RUN_FILE
+from slv_mdao.testing import CASES_DIR
 
 QUICK = ["--starts", "1", "--maxiter", "1", "--ga-budget", "0", "--workers", "1", "--quiet"]
 
@@ -256,3 +257,34 @@ def test_enumerate_estimate_counts_the_pairs(paper_case):
     assert more.evaluations == pairs * (7 * 3000 + 2001)
     wide = estimate_certificate(paper_case, workers=10**6, n_starts=1, maxiter=1, ga_budget=0)
     assert wide.memory_b == pytest.approx(one.memory_b * (pairs + 1))  # a process per pair
+
+
+# -- optimize --reliability ---------------------------------------------------------------
+@pytest.mark.parametrize("value", ["1.0", "0.5", "1.5", "-0.9"])
+def test_reliability_out_of_range(refused, paper_case_path, tmp_path, value):
+    out = tmp_path / "rel"
+    refused(
+        ["optimize", paper_case_path, "--reliability", value, "--out", out, "--quiet"],
+        f"'--reliability' = {float(value)}",
+        "strictly between 0.5 and 1",
+        absent=(out,),
+    )
+
+
+def test_reliability_is_not_a_front_nor_a_resume(refused, paper_case_path, tmp_path):
+    out = tmp_path / "rel"
+    argv = ["optimize", paper_case_path, "--reliability", "0.9", "--out", out]
+    refused([*argv, "--objectives", "gross_mass,cost"], "'--reliability'", "--objectives")
+    refused(["optimize", "--resume", tmp_path, "--reliability", "0.9"], "--reliability")
+    assert not out.exists()
+
+
+def test_reliability_of_a_three_d_case(refused, tmp_path):
+    case = CASES_DIR / "alcantara_600km_equatorial.toml"
+    out = tmp_path / "rel"
+    refused(
+        ["optimize", case, "--reliability", "0.9", "--out", out, "--quiet"],
+        "'--reliability'",
+        "2-D flight",
+        absent=(out,),
+    )

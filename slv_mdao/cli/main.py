@@ -250,7 +250,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         _refuse_with_resume(
             args,
             ("overwrite", "case", "set", "pop", "gen", "seed", "out", "algorithm", "objective")
-            + ("objectives", "record", "evidence"),
+            + ("objectives", "record", "evidence", "reliability"),
             "run",
         )
         folder = check_input_folder(args.resume, "--resume")
@@ -268,7 +268,16 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         if args.out is not None:
             check_output_folder(args.out, "--out")
         if args.objectives is not None:
+            if args.reliability is not None:
+                raise InputError(
+                    "command line",
+                    "--reliability",
+                    args.reliability,
+                    "not with --objectives (a reliability-based design has one objective)",
+                )
             return _optimize_front(args)
+        if args.reliability is not None:
+            return _optimize_reliable(args)
         case = _load(args)
         result = optimize(
             case,
@@ -285,6 +294,40 @@ def cmd_optimize(args: argparse.Namespace) -> int:
             write_report(Path(result["out_dir"]), allow_import=args.allow_import)
         print(format_summary(result, case))
     return 0 if result.get("best") is not None else 1
+
+
+def _optimize_reliable(args: argparse.Namespace) -> int:
+    """``optimize --reliability P``: SORA cycles of the search, each verified by samples."""
+    from slv_mdao.data.reliability import PROBABILITY_RANGE
+    from slv_mdao.names import RELIABILITY_FILE
+    from slv_mdao.optimization.reliability import format_reliability, optimize_reliable
+    from slv_mdao.post.report import write_report
+    from slv_mdao.storage.folder import default_run_dir
+
+    reason = PROBABILITY_RANGE.problem(args.reliability)
+    if reason:
+        raise InputError("command line", "--reliability", args.reliability, reason)
+    case = _load(args).with_settings(seed=args.seed)
+    if args.out is not None:
+        out = Path(args.out)
+    else:
+        base = default_run_dir(case)
+        out = base.with_name(f"{base.name}-reliability-{args.reliability:g}")
+    summary = optimize_reliable(
+        case,
+        args.reliability,
+        out,
+        progress=not args.quiet,
+        command=_command_line(args),
+        overwrite=args.overwrite,
+        record=OPTIMIZE_RECORD if args.record is None else args.record,
+    )
+    robust = summary.get("robust")
+    if not args.no_report and robust is not None:
+        write_report(out / robust["run_dir"], allow_import=args.allow_import)
+    print(format_reliability(summary))
+    print(f"wrote {out / RELIABILITY_FILE}")
+    return 0 if summary["accepted"] else 1
 
 
 def _optimize_front(args: argparse.Namespace) -> int:
@@ -645,6 +688,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="A,B[,C]",
         help="two or three of gross_mass, cost, development_time: the Pareto front "
         "(pareto.csv and its figure; docs/uncertainty.md)",
+    )
+    op.add_argument(
+        "--reliability",
+        type=float,
+        metavar="P",
+        help="reliability-based design: the lightest vehicle that lands in the "
+        "[mission.accuracy] band with probability P under the case's dispersions (SORA "
+        "cycles of the search, each verified by 2,000 dispersed flights; docs/uncertainty.md)",
     )
     op.add_argument(
         "--record",

@@ -27,10 +27,16 @@ a dropped body within the allowed azimuth band seen from the pad (``|bearing - c
 <= the half-width), R2 every impact at least ``clearance`` from every keep-out polygon
 (the signed distance, negative inside; :mod:`slv_mdao.trajectory.impact`).
 
+Reliability-based design (``[reliability.points]``, both modes,
+:mod:`slv_mdao.data.reliability`): B1 the insertion apse at most ``h + insertion_apse``
+in the flight at the ``insertion_apse_high`` point, B2 at least ``h - insertion_apse`` at
+the ``insertion_apse_low`` point, B3 and B4 the other apse within ``h +- other_apse`` at
+its two points (``h`` the target altitude, the half-widths of ``[mission.accuracy]``).
+
 Normalized forms (``q`` the quantity, ``L`` the limit, ``R`` the reference quantity)::
 
-    ">="        g = (L - q) / L            C1, C2, C12, O1, R2
-    "<="        g = q / L - 1              C3-C6, C10, C11, C14, O3
+    ">="        g = (L - q) / L            C1, C2, C12, O1, R2, B2, B4
+    "<="        g = q / L - 1              C3-C6, C10, C11, C14, O3, B1, B3
     "|<=|"      g = (q / L)^2 - 1          C7, I1, R1 (two-sided, smooth)
     "<=ref"     g = (q - R) / R            C8 (D_2 <= D_1), C9 (m_2 <= m_1)
     "<=L*ref"   g = q / (L R) - 1          C13 (d_e3 <= r D_m3)
@@ -49,6 +55,7 @@ from typing import Any
 
 from slv_mdao.data.earth import R_EARTH, circular_speed
 from slv_mdao.data.ranges import Range
+from slv_mdao.data.reliability import FAILURE_MODES
 
 TARGET_MODES = ("paper", "orbit")
 
@@ -86,8 +93,9 @@ class ConstraintSpec:
     source : str
         Where the limit comes from: ``'mission'`` (derived from ``[mission]``, an explicit
         ``[constraints]`` value overrides), ``'range'`` (derived from ``[range]``, the same
-        way), ``'case'`` (required in ``[constraints]``) or ``'catalog'`` (a comparison of
-        the two catalog motors; no limit).
+        way), ``'reliability'`` (derived from ``[reliability.points]`` and
+        ``[mission.accuracy]``, the same way), ``'case'`` (required in ``[constraints]``)
+        or ``'catalog'`` (a comparison of the two catalog motors; no limit).
     modes : tuple of str
         Target modes in which the constraint applies.
     reference : str or None
@@ -392,6 +400,24 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         display=("km", 1e-3),
         optional=True,
     ),
+    *(
+        ConstraintSpec(
+            f"B{i}",
+            f"b{i}_{mode.name}",
+            mode.quantity,
+            "m",
+            "<=" if mode.side > 0 else ">=",
+            f"{mode.apse} apse at the {mode.name.replace('_', ' ')} point",
+            f"{'max' if mode.side > 0 else 'min'}_shifted_{mode.apse}_apse",
+            "reliability",
+            limit_range=ALTITUDE_RANGE,
+            limit_reason=ALTITUDE_REASON,
+            default=600e3 + mode.side * (20e3 if mode.apse == "insertion" else 50e3),
+            display=("km", 1e-3),
+            optional=True,
+        )
+        for i, mode in enumerate(FAILURE_MODES, start=1)
+    ),
     ConstraintSpec(
         "C8",
         "c08_diameter",
@@ -491,6 +517,7 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
 )
 
 BY_OUTPUT: dict[str, ConstraintSpec] = {c.output: c for c in CONSTRAINT_TABLE}
+_MODE_OF_QUANTITY = {m.quantity: m for m in FAILURE_MODES}
 BY_LIMIT: dict[str, ConstraintSpec] = {c.limit: c for c in CONSTRAINT_TABLE if c.limit}
 
 #: Units and descriptions of the quantities the constraints read (inputs of ConstraintsComp).
@@ -516,6 +543,14 @@ QUANTITY_INFO: dict[str, tuple[float, str | None, str]] = {
     "exit_diameter": (0.38, "m", "third-stage nozzle exit diameter"),
     "motor_diameter": (0.83, "m", "third-stage motor diameter"),
     "burn_time": (61.0, "s", "third-stage burn time"),
+    **{
+        mode.quantity: (
+            600e3,
+            "m",
+            f"{mode.apse} apse altitude of the flight at the {mode.name} shifted point",
+        )
+        for mode in FAILURE_MODES
+    },
     "impact_azimuth_deviation": (
         0.0,
         "deg",
@@ -614,6 +649,8 @@ def mission_limits(
     max_eccentricity: float | None = None,
     inclination_tolerance: float | None = None,
     corridor: Mapping[str, Any] | None = None,
+    reliability_modes: tuple[str, ...] = (),
+    accuracy: Mapping[str, float] | None = None,
 ) -> dict[str, float]:
     """The limits that a mission sets in target ``mode`` (``[constraints]`` may override).
 
@@ -635,6 +672,12 @@ def mission_limits(
     corridor : mapping or None
         The case's ``[range]``: R1's half-width of its ``azimuth_band``, R2's
         ``clearance`` when it has ``keepout`` zones.
+    reliability_modes : tuple of str
+        The failure modes whose shifted points the case's ``[reliability.points]`` gives
+        (:data:`slv_mdao.data.reliability.FAILURE_MODES`): B1-B4, the apse's band edge
+        (``orbit_altitude`` plus or minus ``accuracy``'s half-width).
+    accuracy : mapping or None
+        ``[mission.accuracy]`` (needed with ``reliability_modes``).
 
     Returns
     -------
@@ -662,6 +705,11 @@ def mission_limits(
             out["max_impact_azimuth_deviation"] = 0.5 * ((band[1] - band[0]) % 360.0)
         if corridor.get("keepout"):
             out["min_impact_clearance"] = corridor["clearance"]
+    for spec in CONSTRAINT_TABLE:
+        if spec.source == "reliability" and spec.quantity in _MODE_OF_QUANTITY:
+            m = _MODE_OF_QUANTITY[spec.quantity]
+            if m.name in reliability_modes:
+                out[spec.limit] = orbit_altitude + m.side * accuracy[m.band_key]
     return out
 
 

@@ -446,6 +446,9 @@ SET_ELSEWHERE: dict[str, str] = {
         )
     },
     **{c.limit_name: f"[constraints] {c.limit}" for c in CONSTRAINT_TABLE if c.limit},
+    # the shifted flights of a reliability-based design (slv_mdao.data.reliability)
+    "shifted_dispersions": "[reliability.points] (in sigmas of [dispersions])",
+    "target_altitude": "[mission] orbit_altitude",
 }
 
 #: The propellant file's fields and the range each is checked against.

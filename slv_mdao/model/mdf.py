@@ -128,6 +128,7 @@ class LaunchVehicleMDF(om.Group):
                 j2=model["j2"],
                 corridor=dict(case.range) or None,
                 guidance=case.guidance_options(),
+                shifted_modes=case.reliability_modes(),
             ),
             promotes=["*"],
         )

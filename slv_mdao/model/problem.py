@@ -24,6 +24,7 @@ from slv_mdao.names import (
     PLUGIN_OBJECTIVE_OUTPUT,
     motor_index_name,
 )
+from slv_mdao.trajectory.shifted_flights_comp import shifted_values
 
 #: Reference values that scale the objectives to order one for the optimizer.
 OBJECTIVE_REF = {
@@ -57,6 +58,9 @@ def case_input_values(case: Case) -> dict[str, float]:
     }
     for key, val in case.constraints.items():
         values[BY_LIMIT[key].limit_name] = val
+    if case.reliability_modes():  # the shifted flights of a reliability-based design
+        values["shifted_dispersions"] = shifted_values(case.reliability["points"], case.dispersions)
+        values["target_altitude"] = case.mission["orbit_altitude"]
     values.update(case.parameters)
     return values
 

@@ -592,6 +592,21 @@ def run_dispersions(
     return summary
 
 
+def fly_samples(
+    case: Case, design: Mapping[str, Any], samples: int, seed: int, fh: IO[str]
+) -> dict[str, np.ndarray]:
+    """Fly ``samples`` dispersed copies of ``design`` (seeded); their columns, and a CSV.
+
+    The same flights as :func:`run_dispersions` (the case's sigmas, numpy's seeded
+    ``default_rng``), without a run folder: each sample is written to ``fh`` as it is
+    flown, in the columns of ``samples.csv``.
+    """
+    check_samples(samples)
+    check_seed(seed)
+    sampler = FlightSampler(problem_at(case, design), case)
+    return _fly_all(sampler, sample_inputs(case.dispersions, samples, seed), fh, False)
+
+
 def _fly_all(
     sampler: FlightSampler, values: np.ndarray, fh: IO[str], progress: bool
 ) -> dict[str, np.ndarray]:

@@ -19,6 +19,7 @@ import openmdao.api as om
 
 from slv_mdao.aerodynamics.aero_tables_comp import AeroTablesComp
 from slv_mdao.population import declare_n_designs
+from slv_mdao.trajectory.shifted_flights_comp import ShiftedFlightsComp
 from slv_mdao.trajectory.trajectory_comp import (
     FLIGHT_OPTIONS,
     TrajectoryComp,
@@ -50,6 +51,12 @@ class TrajectoryGroup(om.Group):
         Relative finite-difference step of the semi-total derivatives.
     fd_form : {'forward', 'central'}
         Finite-difference form (central: twice the flights, truncation error O(step**2)).
+    shifted_modes : tuple of str
+        Failure modes of a reliability-based design (:mod:`slv_mdao.data.reliability`):
+        a third subsystem, ``shifted``
+        (:class:`~slv_mdao.trajectory.shifted_flights_comp.ShiftedFlightsComp`), flies
+        the vehicle at each mode's shifted point; the finite differences cover it too.
+        Empty (the default): none.
     n_designs : int
         Number of independent designs evaluated at once (:mod:`slv_mdao.population`),
         passed to both subsystems: one ``run_model`` builds the N designs' tables and flies
@@ -80,6 +87,12 @@ class TrajectoryGroup(om.Group):
             desc="relative step of the semi-total finite differences",
         )
         self.options.declare(
+            "shifted_modes",
+            default=(),
+            types=tuple,
+            desc="failure modes whose shifted-point flights to add (reliability-based design)",
+        )
+        self.options.declare(
             "fd_form",
             default="central",
             values=["forward", "central"],
@@ -100,6 +113,16 @@ class TrajectoryGroup(om.Group):
             TrajectoryComp(**{k: opt[k] for k in FLIGHT_OPTIONS}, n_designs=n),
             promotes=["*"],
         )
+        if opt["shifted_modes"]:
+            self.add_subsystem(
+                "shifted",
+                ShiftedFlightsComp(
+                    **{k: opt[k] for k in FLIGHT_OPTIONS},
+                    modes=opt["shifted_modes"],
+                    n_designs=n,
+                ),
+                promotes=["*"],
+            )
         # one design: relative to the input's magnitude; N designs: to each entry's own
         # (the one-design step of every design; see the class notes)
         self.approx_totals(

@@ -59,8 +59,15 @@ def test_every_free_input_has_a_range(paper_problem):
     plane = build_problem(load_case(PAPER_CASE.parent / "sso_600km_midlatitude.toml"))
     # a range corridor: constraints R1, R2 (and their margin inputs)
     corridor = build_problem(load_case(PAPER_CASE.parent / "alcantara_corridor.toml"))
+    # a reliability-based design: constraints B1-B4 (their margins), the shifted flights
+    modes = ("insertion_apse_high", "insertion_apse_low", "other_apse_high", "other_apse_low")
+    robust = build_problem(
+        load_case(PAPER_CASE.parent / "paper_guided_600km.toml").with_reliability(
+            0.997, {m: {"stage3_isp": 1.0} for m in modes}
+        )
+    )
     every: set[str] = set()
-    for prob in (paper_problem, orbit, plane, corridor):
+    for prob in (paper_problem, orbit, plane, corridor, robust):
         free = set(_free(prob))
         every |= free
         missing = free - set(PARAMETER_RANGES) - set(SET_ELSEWHERE)

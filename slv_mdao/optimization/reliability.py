@@ -1,0 +1,403 @@
+"""Reliability-based design: ``slv-mdao optimize CASE --reliability P``.
+
+The lightest vehicle whose guided flight lands in the mission's accuracy band
+(``[mission.accuracy]``) with probability ``P`` under the case's dispersions. Method:
+sequential optimization and reliability assessment (SORA; X. Du and W. Chen,
+"Sequential optimization and reliability assessment method for efficient probabilistic
+design", *Journal of Mechanical Design* 126 (2), 2004, pp. 225-233), with the points
+found by sampling instead of a most-probable-point search, and the reliability indices
+calibrated on the samples (``docs/uncertainty.md``, "Reliability-based design"):
+
+1. **Cycle 0** is the case's own search, deterministic (its run folder ``cycle-0``).
+2. **Assessment** of a cycle's optimum: ``CALIBRATION_SAMPLES`` dispersed flights (seed
+   ``CALIBRATION_SEED``, the same samples every cycle) and, for each failure mode of the
+   band (:data:`~slv_mdao.data.reliability.FAILURE_MODES`), a linear least-squares fit of
+   its apse on the standardized dispersions ``u``: ``h(u) ~ h_0 + c . u``. For a linear
+   limit state the inverse most probable point at reliability index ``beta`` is
+   ``u* = +- beta c / |c|`` (the sign of the mode's side): the shifted point.
+3. **Reliability indices.** Each mode starts at ``beta = Phi^-1(1 - (1 - P) / 4)`` (the
+   four modes' failure probabilities add up to at most ``1 - P``, the union bound). After
+   each cycle a mode whose failure fraction in the assessment exceeds its share gets
+   ``beta += Phi^-1(1 - share) - Phi^-1(1 - fraction)``: the linear fit's error, mostly the
+   guidance's saturation, is calibrated out on the samples.
+4. **Continuation.** The first fit is that of the deterministic optimum, whose guidance
+   runs at its limits: its apses are far more sensitive than those of a design with
+   authority to spare, and points at the full indices from it can ask for more than any
+   vehicle of the catalog holds. The points of cycle ``k`` therefore use the fraction
+   ``level`` of each index, from ``LEVEL_STEP`` up by ``LEVEL_STEP`` a cycle to 1, each
+   from the fit of the last cycle's optimum; a cycle without a feasible design goes half-way
+   back to the last level that had one (and the run stops when that step falls under
+   ``MIN_LEVEL_STEP``). The indices are calibrated (step 3) at the full level only.
+5. **Optimization** at the points: the case with ``[reliability.points]``, whose model
+   flies one more flight per mode
+   (:class:`~slv_mdao.trajectory.shifted_flights_comp.ShiftedFlightsComp`) and must
+   keep each mode's apse within the band there (B1-B4 of :mod:`slv_mdao.data.constraints`),
+   by the case's own search: run folder ``cycle-<k>``.
+6. **Verification** of every cycle's optimum by ``VERIFICATION_SAMPLES`` flights of another
+   seed (``VERIFICATION_SEED``), never used to place a point: ``slv-mdao dispersions`` of
+   the cycle's folder. The answer is accepted when the lower end of the 95 % Wilson
+   interval of P(within the band) is at least ``P``; else the next cycle, up to
+   ``MAX_CYCLES``; a run that does not get there says so.
+
+The summary, ``reliability.json`` in the output folder, holds every cycle (points, indices,
+fit quality, gross mass, verification) and the deterministic and the accepted (or last)
+design side by side: the mass penalty, the probability, the constraints that drove it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from statistics import NormalDist
+from typing import Any
+
+import numpy as np
+
+from slv_mdao.case import Case
+from slv_mdao.data.dispersions import DISPERSIONS
+from slv_mdao.data.reliability import (
+    CALIBRATION_SAMPLES,
+    CALIBRATION_SEED,
+    FAILURE_MODES,
+    LEVEL_STEP,
+    MAX_BETA,
+    MAX_CYCLES,
+    MIN_LEVEL_STEP,
+    VERIFICATION_SAMPLES,
+    VERIFICATION_SEED,
+)
+from slv_mdao.errors import InputError
+from slv_mdao.model.results import json_safe
+from slv_mdao.names import (
+    CASE_FILE,
+    RELIABILITY_CALIBRATION_FILE,
+    RELIABILITY_CYCLE_DIR,
+    RELIABILITY_FILE,
+)
+from slv_mdao.optimization.dispersions import (
+    band_hits,
+    fly_samples,
+    read_best_design,
+    run_dispersions,
+)
+from slv_mdao.storage.folder import write_json_atomic
+from slv_mdao.trajectory.guidance import insertion_apses
+
+_PHI = NormalDist()
+
+
+def initial_beta(probability: float, n_modes: int = len(FAILURE_MODES)) -> float:
+    """Each mode's first reliability index: its share ``(1 - P) / n`` of the failures."""
+    return _PHI.inv_cdf(1.0 - (1.0 - probability) / n_modes)
+
+
+def mode_failures(
+    table: dict[str, np.ndarray], target: float, accuracy: dict[str, float]
+) -> dict[str, np.ndarray]:
+    """Which samples fail each mode (a flight that did not end normally fails every one)."""
+    ins, other = insertion_apses(
+        table["final_altitude"], table["perigee_altitude"], table["apogee_altitude"]
+    )
+    lost = (np.asarray(table["status"]) != 0.0) | ~np.isfinite(ins) | ~np.isfinite(other)
+    out = {}
+    for m in FAILURE_MODES:
+        apse = ins if m.apse == "insertion" else other
+        with np.errstate(invalid="ignore"):
+            beyond = m.side * (apse - target) > accuracy[m.band_key]
+        out[m.name] = beyond | lost
+    return out
+
+
+def fit_modes(table: dict[str, np.ndarray], sigmas: dict[str, float]) -> dict[str, dict[str, Any]]:
+    """Each apse's linear fit on the standardized dispersions of the samples that flew.
+
+    Returns
+    -------
+    dict
+        ``insertion`` and ``other``: ``intercept`` (m), ``gradient`` (``[dispersions]``
+        key -> m per standard deviation, the keys with a non-zero sigma), ``r2`` and the
+        residual standard deviation ``residual_m``.
+    """
+    keys = [d for d in DISPERSIONS if float(sigmas[d.key]) > 0.0]
+    ins, other = insertion_apses(
+        table["final_altitude"], table["perigee_altitude"], table["apogee_altitude"]
+    )
+    ok = (np.asarray(table["status"]) == 0.0) & np.isfinite(ins) & np.isfinite(other)
+    z = np.column_stack([(table[d.input][ok] - d.nominal) / float(sigmas[d.key]) for d in keys])
+    design = np.column_stack([np.ones(int(ok.sum())), z])
+    fits = {}
+    for name, apse in (("insertion", ins[ok]), ("other", other[ok])):
+        coef, *_ = np.linalg.lstsq(design, apse, rcond=None)
+        resid = apse - design @ coef
+        var = float(np.var(apse))
+        fits[name] = {
+            "intercept": float(coef[0]),
+            "gradient": {d.key: float(c) for d, c in zip(keys, coef[1:], strict=True)},
+            "r2": 1.0 - float(np.var(resid)) / var if var > 0 else 1.0,
+            "residual_m": float(np.std(resid)),
+        }
+    return fits
+
+
+def shifted_points(
+    fits: dict[str, dict[str, Any]], betas: dict[str, float]
+) -> dict[str, dict[str, float]]:
+    """Each mode's shifted point ``u* = side beta c / |c|`` (standard deviations)."""
+    points = {}
+    for m in FAILURE_MODES:
+        grad = fits[m.apse]["gradient"]
+        norm = math.sqrt(sum(c * c for c in grad.values()))
+        if norm == 0.0:
+            points[m.name] = {}
+            continue
+        points[m.name] = {k: m.side * betas[m.name] * c / norm for k, c in grad.items()}
+    return points
+
+
+def update_betas(
+    betas: dict[str, float], failures: dict[str, int], samples: int, probability: float
+) -> dict[str, float]:
+    """Raise the index of each mode that failed more often than its share of ``1 - P``."""
+    share = (1.0 - probability) / len(FAILURE_MODES)
+    out = {}
+    for m in FAILURE_MODES:
+        frac = max(failures[m.name], 0.5) / samples
+        step = _PHI.inv_cdf(1.0 - share) - _PHI.inv_cdf(1.0 - min(frac, 0.5))
+        out[m.name] = min(betas[m.name] + max(step, 0.0), MAX_BETA)
+    return out
+
+
+def _assess(
+    case: Case, design: dict[str, Any], folder: Path, samples: int, seed: int
+) -> dict[str, np.ndarray]:
+    """The calibration samples of a cycle's optimum (``folder/calibration.csv``)."""
+    with open(folder / RELIABILITY_CALIBRATION_FILE, "w", newline="") as fh:
+        return fly_samples(case, design, samples, seed, fh)
+
+
+def _cycle_row(
+    k: int,
+    folder: Path,
+    result: dict[str, Any],
+    verification: dict[str, Any],
+    probability: float,
+    points: dict[str, dict[str, float]],
+    betas: dict[str, float] | None,
+) -> dict[str, Any]:
+    best = result.get("best")
+    hits = round(verification["probability_within_accuracy_band"] * verification["samples"])
+    lo, hi = verification["probability_within_accuracy_band_95ci"]
+    cons = best["constraints"] if best else {}
+    return {
+        "cycle": k,
+        "run_dir": folder.name,
+        "points": points,
+        "betas": betas,
+        "motors": [best["design"]["stage1_motor"], best["design"]["stage2_motor"]]
+        if best
+        else None,
+        "gross_mass_kg": best["gross_mass_kg"] if best else None,
+        "certified": result.get("certified"),
+        "verification": {
+            "samples": verification["samples"],
+            "seed": verification["seed"],
+            "within_band": int(hits),
+            "probability_within_band": verification["probability_within_accuracy_band"],
+            "wilson95": [lo, hi],
+            "accepted": lo >= probability,
+        },
+        # the constraints on their bounds (margin under 1e-4 of the limit)
+        "active_constraints": sorted(k for k, g in cons.items() if g > -1e-4),
+    }
+
+
+def optimize_reliable(
+    case: Case,
+    probability: float,
+    out_dir: str | Path,
+    *,
+    max_cycles: int = MAX_CYCLES,
+    calibration_samples: int = CALIBRATION_SAMPLES,
+    verification_samples: int = VERIFICATION_SAMPLES,
+    progress: bool = True,
+    command: str | None = None,
+    overwrite: bool = False,
+    **optimize_kwargs: Any,
+) -> dict[str, Any]:
+    """SORA cycles of the case's search until the verified probability reaches ``P``.
+
+    Parameters
+    ----------
+    case : Case
+        The validated case (its search, guidance, dispersions and band; no
+        ``[reliability.points]`` of its own).
+    probability : float
+        The required probability of landing in the band.
+    out_dir : path
+        Output folder: ``cycle-<k>/`` run folders and ``reliability.json``.
+    max_cycles : int
+        Robust cycles after the deterministic one.
+    calibration_samples, verification_samples : int
+        Samples of each assessment and of each verification.
+    progress, command, overwrite
+        As :func:`~slv_mdao.optimization.run.optimize`.
+    **optimize_kwargs
+        Passed to :func:`~slv_mdao.optimization.run.optimize` (``pop_size``, ``seed``, ...).
+
+    Returns
+    -------
+    dict
+        The content of ``reliability.json``.
+    """
+    from slv_mdao.optimization.run import optimize
+
+    if case.reliability.get("points"):
+        raise InputError(
+            case.source,
+            "reliability.points",
+            "[reliability.points]",
+            "optimize --reliability places the points itself: remove them from the case",
+        )
+    if case.site:
+        raise InputError(
+            "command line", "--reliability", probability, "applies to the 2-D flight (no [site])"
+        )
+    out = Path(out_dir)
+    if out.exists() and any(out.iterdir()) and not overwrite:
+        raise InputError(
+            "command line", "--out", str(out), "holds files; pass --overwrite to replace the run"
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    target = float(case.mission["orbit_altitude"])
+    betas = dict.fromkeys((m.name for m in FAILURE_MODES), initial_beta(probability))
+    cycles: list[dict[str, Any]] = []
+    summary: dict[str, Any] = {
+        "case": case.source,
+        "command": command,
+        "probability": probability,
+        "method": "SORA (Du and Chen 2004): shifted points from linear fits of the apses, "
+        "reliability indices calibrated on the samples",
+        "accuracy_band": {**case.accuracy, "target_altitude_m": target},
+        "calibration": {"samples": calibration_samples, "seed": CALIBRATION_SEED},
+        "cycles": cycles,
+    }
+    points: dict[str, dict[str, float]] = {}
+    accepted_row: dict[str, Any] | None = None
+    fits: dict[str, dict[str, Any]] | None = None
+    level, last_level = 0.0, 0.0  # the continuation: the fraction of beta the points use
+    for k in range(max_cycles + 1):
+        folder = out / RELIABILITY_CYCLE_DIR.format(k=k)
+        if k > 0:
+            used = {m: level * b for m, b in betas.items()}
+            points = shifted_points(fits, used)
+        run_case = case.with_reliability(probability, points) if k > 0 else case
+        if progress:
+            what = "deterministic" if k == 0 else f"beta {_fmt(used)}"
+            print(f"reliability: cycle {k} ({what})", flush=True)
+        result = optimize(
+            run_case,
+            out_dir=folder,
+            progress=progress,
+            command=command,
+            overwrite=overwrite,
+            **optimize_kwargs,
+        )
+        if result.get("best") is None:
+            cycles.append(
+                {
+                    "cycle": k,
+                    "run_dir": folder.name,
+                    "points": points,
+                    "betas": used if k > 0 else None,
+                    "level": level,
+                    "gross_mass_kg": None,
+                    "verification": None,
+                }
+            )
+            if k == 0 or level - last_level < MIN_LEVEL_STEP:
+                break
+            # no design holds the band at these points: half-way back to the last that did
+            level = 0.5 * (last_level + level)
+            continue
+        verification = run_dispersions(
+            folder, verification_samples, VERIFICATION_SEED, overwrite=overwrite
+        )
+        row = _cycle_row(
+            k, folder, result, verification, probability, points, used if k > 0 else None
+        )
+        row["level"] = level
+        if progress:
+            v = row["verification"]
+            print(
+                f"reliability: cycle {k}: {row['gross_mass_kg']:,.1f} kg, P(band) "
+                f"{v['probability_within_band']:.4f} (95 % from {v['wilson95'][0]:.4f})",
+                flush=True,
+            )
+        _, design = read_best_design(folder)
+        table = _assess(case, design, folder, calibration_samples, CALIBRATION_SEED)
+        fails = mode_failures(table, target, case.accuracy)
+        counts = {m: int(np.sum(f)) for m, f in fails.items()}
+        fits = fit_modes(table, case.dispersions)
+        row["calibration"] = {
+            "mode_failures": counts,
+            "within_band": int(np.sum(band_hits(table, case.accuracy, target))),
+            "fit_r2": {a: fits[a]["r2"] for a in fits},
+            "fit_residual_m": {a: fits[a]["residual_m"] for a in fits},
+            "fit_gradient_norm_m": {
+                a: math.sqrt(sum(c * c for c in fits[a]["gradient"].values())) for a in fits
+            },
+        }
+        cycles.append(row)
+        if k > 0 and row["verification"]["accepted"]:
+            accepted_row = row
+            break
+        if level >= 1.0:  # at the full indices: calibrate them on the samples
+            betas = update_betas(betas, counts, calibration_samples, probability)
+        last_level, level = level, min(1.0, level + LEVEL_STEP)
+    summary["deterministic"] = cycles[0]
+    feasible = [c for c in cycles[1:] if c.get("verification") is not None]
+    final = accepted_row or (feasible[-1] if feasible else None)
+    summary["accepted"] = accepted_row is not None
+    summary["robust"] = final
+    det_mass, rob_mass = cycles[0].get("gross_mass_kg"), final and final.get("gross_mass_kg")
+    summary["mass_penalty"] = rob_mass / det_mass - 1.0 if det_mass and rob_mass else None
+    summary["wall_time_s"] = time.perf_counter() - t0
+    summary["case_file"] = f"{final['run_dir']}/{CASE_FILE}" if final else None
+    summary = json_safe(summary)
+    write_json_atomic(out / RELIABILITY_FILE, summary)
+    return summary
+
+
+def _fmt(betas: dict[str, float]) -> str:
+    return ", ".join(f"{v:.2f}" for v in betas.values())
+
+
+def format_reliability(summary: dict[str, Any]) -> str:
+    """The deterministic and the robust design side by side, and the verdict."""
+    p = summary["probability"]
+    lines = [f"reliability-based design, P(within the band) >= {p}:"]
+    for label, row in (("deterministic", summary["deterministic"]), ("robust", summary["robust"])):
+        if not row or row.get("verification") is None:
+            lines.append(f"  {label}: no feasible design")
+            continue
+        v = row["verification"]
+        lines.append(
+            f"  {label} ({row['run_dir']}): {row['motors'][0]} + {row['motors'][1]}, "
+            f"{row['gross_mass_kg']:,.1f} kg, P(band) {v['probability_within_band']:.4f} "
+            f"({v['within_band']}/{v['samples']}, seed {v['seed']}; 95 % "
+            f"{v['wilson95'][0]:.4f}-{v['wilson95'][1]:.4f})"
+        )
+    if summary.get("mass_penalty") is not None:
+        lines.append(f"  mass penalty {100 * summary['mass_penalty']:+.1f} %")
+    rob = summary.get("robust")
+    if rob and rob.get("active_constraints"):
+        lines.append("  on their bounds: " + ", ".join(rob["active_constraints"]))
+    lines.append(
+        "  accepted: the verification's 95 % lower bound reaches P"
+        if summary["accepted"]
+        else f"  NOT accepted: after {len(summary['cycles']) - 1} robust cycles the "
+        "verification's 95 % lower bound is below P"
+    )
+    return "\n".join(lines)

@@ -1,0 +1,158 @@
+"""``ShiftedFlightsComp``: the flights at the shifted points of a reliability-based design.
+
+Sequential optimization and reliability assessment (X. Du and W. Chen, *J. Mech. Des.*
+126 (2), 2004, pp. 225-233; :mod:`slv_mdao.data.reliability`) evaluates each
+probabilistic constraint at its own shifted point of the random inputs. Here a constraint
+is a failure mode of the accuracy band (the insertion or the other apse above or below
+its band) and the random inputs are the dispersions of :mod:`slv_mdao.data.dispersions`.
+For every design this component flies the vehicle once per mode, with the trajectory
+component's inputs except the dispersion inputs, which take the mode's row of
+``shifted_dispersions``, and returns the apse of that mode:
+
+* injection orbit from the final state, two-body
+  (:func:`~slv_mdao.trajectory.orbit.injection_orbit`);
+* the insertion apse is the apse nearer the injection altitude, the other apse the other
+  one (:func:`~slv_mdao.trajectory.guidance.insertion_apses`);
+* a flight that does not end normally (kernel status not 0) or whose orbit is not finite
+  returns :data:`FAILED_APSE` above the target for a mode above the band and below it
+  for a mode below: the mode's constraint is then violated, never a crash.
+
+Options: the flight's (:func:`~slv_mdao.trajectory.trajectory_comp.declare_flight_options`;
+the 2-D flight only), ``modes`` (the failure modes flown, structure) and ``n_designs``.
+Inputs: those of :class:`~slv_mdao.trajectory.trajectory_comp.TrajectoryComp` (the same
+promoted names, so both read the same vehicle), ``shifted_dispersions`` (modes x
+dispersions, the value of each dispersion input at each mode's point, shared by every
+design of a population: the points are the problem's, not a design's) and
+``target_altitude`` (m). No partials are declared: inside
+:class:`~slv_mdao.trajectory.trajectory_group.TrajectoryGroup` the group's semi-total
+finite differences cover it, as they cover the nominal flight.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import openmdao.api as om
+
+from slv_mdao.adapter import exclude_from_check_partials
+from slv_mdao.data.dispersions import DISPERSIONS
+from slv_mdao.data.reliability import MODES_BY_NAME
+from slv_mdao.population import declare_n_designs, design_shape
+from slv_mdao.trajectory.guidance import insertion_apses
+from slv_mdao.trajectory.kernel import SCALAR_INPUTS, simulate_batch
+from slv_mdao.trajectory.orbit import injection_orbit
+from slv_mdao.trajectory.trajectory_comp import KERNEL_OPTIONS, declare_flight_options
+
+#: Distance (m) from the target altitude of the apse a failed shifted flight returns.
+FAILED_APSE = 1.0e7
+#: The dispersion inputs, in the order of the columns of ``shifted_dispersions``.
+DISPERSION_INPUTS = tuple(d.input for d in DISPERSIONS)
+
+
+def shifted_values(points: dict[str, dict[str, float]], sigmas: dict[str, float]) -> np.ndarray:
+    """``shifted_dispersions`` of the modes of ``points``: ``nominal + sigma u`` per input.
+
+    Parameters
+    ----------
+    points : dict
+        Failure mode -> ``[dispersions]`` key -> coordinate ``u`` in standard deviations
+        (a key not given: 0).
+    sigmas : dict
+        ``[dispersions]`` key -> 1-sigma.
+
+    Returns
+    -------
+    ndarray (modes in the order of :data:`~slv_mdao.data.reliability.FAILURE_MODES`,
+    dispersions)
+    """
+    modes = [m for m in MODES_BY_NAME if m in points]
+    out = np.empty((len(modes), len(DISPERSIONS)))
+    for i, mode in enumerate(modes):
+        for j, d in enumerate(DISPERSIONS):
+            out[i, j] = d.nominal + float(sigmas[d.key]) * float(points[mode].get(d.key, 0.0))
+    return out
+
+
+class ShiftedFlightsComp(om.ExplicitComponent):
+    """One flight per failure mode and design, at the mode's shifted dispersions."""
+
+    def initialize(self) -> None:
+        """Declare the flight's options, the modes and the population size."""
+        declare_flight_options(self.options)
+        declare_n_designs(self.options)
+        self.options.declare(
+            "modes", types=tuple, desc="failure modes flown (slv_mdao.data.reliability)"
+        )
+
+    def setup(self) -> None:
+        """The trajectory's inputs, the points and the target; one apse per mode."""
+        opt = self.options
+        if opt["earth"] != "nonrotating-2d":
+            raise ValueError("the shifted flights are those of the 2-D model")
+        unknown = [m for m in opt["modes"] if m not in MODES_BY_NAME]
+        if unknown or not opt["modes"]:
+            raise ValueError(f"modes {opt['modes']!r}: choose from {list(MODES_BY_NAME)}")
+        n = opt["n_designs"]
+        nm, na = len(opt["mach"]), len(opt["alpha_deg"])
+        scalar = design_shape(n)
+        for name, (default, units, desc) in SCALAR_INPUTS.items():
+            self.add_input(name, val=default, shape=scalar, units=units, desc=desc)
+        self.add_input("CD", val=np.zeros(design_shape(n, (3, 2, nm, na))), desc="drag tables")
+        self.add_input("CL", val=np.zeros(design_shape(n, (3, nm, na))), desc="lift tables")
+        self.add_input(
+            "reference_area",
+            val=np.full(design_shape(n, 3), np.pi * 1.39**2 / 4.0),
+            units="m**2",
+            desc="aerodynamic reference area per configuration",
+        )
+        self.add_input(
+            "shifted_dispersions",
+            val=np.array([[d.nominal for d in DISPERSIONS]] * len(opt["modes"])),
+            desc="dispersion inputs at each failure mode's shifted point (modes x inputs)",
+        )
+        self.add_input("target_altitude", val=600e3, units="m", desc="altitude of the target orbit")
+        self._modes = tuple(MODES_BY_NAME[m] for m in opt["modes"])
+        for mode in self._modes:
+            self.add_output(
+                mode.quantity,
+                val=600e3,
+                shape=scalar,
+                units="m",
+                desc=f"{mode.apse} apse altitude of the flight at the {mode.name} point",
+            )
+        exclude_from_check_partials(self)
+
+    def compute(self, inputs, outputs) -> None:
+        """Fly every design at every mode's point (one batch) and write the apses."""
+        opt = self.options
+        n, k = opt["n_designs"], len(self._modes)
+        nm, na = len(opt["mach"]), len(opt["alpha_deg"])
+        shapes = {name: () for name in SCALAR_INPUTS}
+        shapes.update({"CD": (3, 2, nm, na), "CL": (3, nm, na), "reference_area": (3,)})
+        # row design * k + mode: the design's inputs, repeated for each of its modes
+        rows = {
+            name: np.repeat(np.reshape(inputs[name], (n, *shape)), k, axis=0)
+            for name, shape in shapes.items()
+        }
+        points = np.asarray(inputs["shifted_dispersions"]).reshape(k, len(DISPERSION_INPUTS))
+        for j, name in enumerate(DISPERSION_INPUTS):
+            rows[name] = np.tile(points[:, j], n)
+        res, _ = simulate_batch(
+            rows,
+            n * k,
+            record=False,
+            guidance=opt["guidance"],
+            **{key: opt[key] for key in KERNEL_OPTIONS},
+        )
+        with np.errstate(all="ignore"):
+            orbit = injection_orbit(
+                res["final_altitude"], res["final_velocity"], res["final_flight_path_angle"]
+            )
+            ins, other = insertion_apses(
+                res["final_altitude"], orbit["perigee_altitude"], orbit["apogee_altitude"]
+            )
+        target = float(np.ravel(inputs["target_altitude"])[0])
+        failed = (res["status"] != 0.0) | ~np.isfinite(ins) | ~np.isfinite(other)
+        for j, mode in enumerate(self._modes):
+            apse = (ins if mode.apse == "insertion" else other)[j::k]
+            apse = np.where(failed[j::k], target + mode.side * FAILED_APSE, apse)
+            outputs[mode.quantity] = apse

@@ -1,0 +1,119 @@
+"""``ShiftedFlightsComp``: the flights of a reliability-based design at its shifted points.
+
+Checked against the independent path of the dispersion analysis (``FlightSampler``, which
+flies the model's own trajectory component with one sample's dispersion inputs), so that
+a shifted flight is the dispersed flight of the same inputs, and against the population
+rule (row ``i`` of N designs is the one-design model at design ``i``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slv_mdao.case import load_case
+from slv_mdao.data.dispersions import DISPERSIONS
+from slv_mdao.data.reliability import FAILURE_MODES
+from slv_mdao.model.problem import build_problem
+from slv_mdao.names import MOTOR_SLOTS, motor_index_name
+from slv_mdao.optimization.dispersions import FlightSampler, problem_at
+from slv_mdao.trajectory.guidance import insertion_apses
+from slv_mdao.trajectory.shifted_flights_comp import FAILED_APSE, shifted_values
+
+CASES = Path(__file__).resolve().parents[2] / "cases"
+GOLDEN = Path(__file__).resolve().parents[1] / "golden" / "certified_optimum.json"
+#: one point per mode, each a different mix of dispersions (standard deviations)
+POINTS = {
+    "insertion_apse_high": {"stage1_thrust": 2.0, "vertical_time": -1.0},
+    "insertion_apse_low": {"stage1_thrust": -1.5, "density": 1.0},
+    "other_apse_high": {"stage3_isp": 2.5, "stage3_inert_mass": -1.0},
+    "other_apse_low": {"stage3_isp": -2.5, "stage2_burn_time": 0.5},
+}
+
+
+@pytest.fixture(scope="module")
+def guided():
+    case = load_case(CASES / "paper_guided_600km.toml")
+    design = json.loads(GOLDEN.read_text())["design"]
+    return case, design
+
+
+def test_each_shifted_flight_is_the_dispersed_flight_at_its_point(guided):
+    case, design = guided
+    robust = case.with_reliability(0.997, POINTS)
+    prob = problem_at(robust, design)
+    sampler = FlightSampler(problem_at(case, design), case)
+    rows = shifted_values(POINTS, case.dispersions)
+    for mode, row in zip(FAILURE_MODES, rows, strict=True):
+        flown = sampler.fly(row)
+        ins, other = insertion_apses(
+            flown["final_altitude"], flown["perigee_altitude"], flown["apogee_altitude"]
+        )
+        expect = float(ins if mode.apse == "insertion" else other)
+        assert float(prob.get_val(mode.quantity)[0]) == pytest.approx(expect, rel=1e-12)
+    # the points are nominal + sigma u, input by input
+    sig = case.dispersions
+    j = [d.key for d in DISPERSIONS].index("stage1_thrust")
+    assert rows[0, j] == 1.0 + 2.0 * sig["stage1_thrust"]
+    assert rows[2, j] == 1.0  # a key a point does not give stays nominal
+
+
+def test_a_nominal_point_flies_the_nominal_flight(guided):
+    case, design = guided
+    prob = problem_at(case.with_reliability(None, {"other_apse_low": {}}), design)
+    ins, other = insertion_apses(
+        prob.get_val("final_altitude"),
+        prob.get_val("perigee_altitude"),
+        prob.get_val("apogee_altitude"),
+    )
+    assert prob.get_val("shifted_other_apse_low")[0] == other[0]
+
+
+def test_the_constraints_hold_the_band_at_each_point(guided):
+    case, design = guided
+    prob = problem_at(case.with_reliability(0.997, POINTS), design)
+    h, acc = case.mission["orbit_altitude"], case.accuracy
+    for i, mode in enumerate(FAILURE_MODES, start=1):
+        q = float(prob.get_val(mode.quantity)[0])
+        edge = h + mode.side * acc[mode.band_key]
+        g = float(prob.get_val(f"b{i}_{mode.name}")[0])
+        # normalized like O1/O2: (q - L)/L above the band's top, (L - q)/L below its floor
+        assert g == pytest.approx(mode.side * (q - edge) / edge, rel=1e-12)
+
+
+def test_a_flight_that_cannot_fly_violates_its_mode(guided):
+    case, design = guided
+    prob = problem_at(case.with_reliability(None, POINTS), design)
+    shifted = np.array(prob.get_val("shifted_dispersions"))
+    j = [d.input for d in DISPERSIONS].index("stage1_thrust_factor")
+    shifted[:, j] = 0.2  # a fifth of the thrust: no lift-off
+    prob.set_val("shifted_dispersions", shifted)
+    prob.run_model()
+    h = case.mission["orbit_altitude"]
+    for mode in FAILURE_MODES:
+        assert prob.get_val(mode.quantity)[0] == h + mode.side * FAILED_APSE
+    assert np.all(prob.get_val("b1_insertion_apse_high") > 0)
+    assert np.all(prob.get_val("b4_other_apse_low") > 0)
+
+
+def test_population_rows_are_the_one_design_model(guided):
+    case, design = guided
+    robust = case.with_reliability(0.997, POINTS)
+    single = problem_at(robust, design)
+    prob = build_problem(robust, n_designs=3)
+    for name, value in design.items():
+        if name in robust.variables:
+            prob.set_val(name, np.full(3, float(value)))
+    for slot in MOTOR_SLOTS:
+        index = robust.motor_index(slot, int(design[slot]))
+        prob.set_val(motor_index_name(slot), np.full(3, index, dtype=int))
+    prob.set_val("motor_length", [design["motor_length"], 0.95, design["motor_length"]])
+    prob.run_model()
+    for mode in FAILURE_MODES:
+        rows = prob.get_val(mode.quantity)
+        assert rows[0] == single.get_val(mode.quantity)[0]  # bit for bit
+        assert rows[2] == rows[0]
+        assert rows[1] != rows[0]  # a longer third stage flies another flight
