@@ -1364,20 +1364,15 @@ def _parse_constraints(
                 f"{' or '.join(repr(m) for m in BY_LIMIT[key].modes)} only "
                 f"(this case: {targets!r})",
             )
+    # a limit another table derives needs that table's part (the constraint applies then)
+    needs = {
+        "range": "applies with a [range] that declares it (azimuth_band for R1, keepout for R2)",
+        "reliability": "applies with the [reliability.points] table of its failure mode",
+    }
     for key in con_r.table:
-        if BY_LIMIT[key].source == "range" and key not in derived:
+        if BY_LIMIT[key].source in needs and key not in derived:
             raise InputError(
-                source,
-                f"constraints.{key}",
-                con_r.table[key],
-                "applies with a [range] that declares it (azimuth_band for R1, keepout for R2)",
-            )
-        if BY_LIMIT[key].source == "reliability" and key not in derived:
-            raise InputError(
-                source,
-                f"constraints.{key}",
-                con_r.table[key],
-                "applies with the [reliability.points] table of its failure mode",
+                source, f"constraints.{key}", con_r.table[key], needs[BY_LIMIT[key].source]
             )
     limits: dict[str, float] = {}
     sources: dict[str, str] = {}

@@ -110,8 +110,8 @@ class ShiftedFlightsComp(om.ExplicitComponent):
             desc="dispersion inputs at each failure mode's shifted point (modes x inputs)",
         )
         self.add_input("target_altitude", val=600e3, units="m", desc="altitude of the target orbit")
-        self._modes = tuple(MODES_BY_NAME[m] for m in opt["modes"])
-        for mode in self._modes:
+        self.failure_modes = tuple(MODES_BY_NAME[m] for m in opt["modes"])
+        for mode in self.failure_modes:
             self.add_output(
                 mode.quantity,
                 val=600e3,
@@ -124,7 +124,7 @@ class ShiftedFlightsComp(om.ExplicitComponent):
     def compute(self, inputs, outputs) -> None:
         """Fly every design at every mode's point (one batch) and write the apses."""
         opt = self.options
-        n, k = opt["n_designs"], len(self._modes)
+        n, k = opt["n_designs"], len(self.failure_modes)
         nm, na = len(opt["mach"]), len(opt["alpha_deg"])
         shapes = {name: () for name in SCALAR_INPUTS}
         shapes.update({"CD": (3, 2, nm, na), "CL": (3, nm, na), "reference_area": (3,)})
@@ -152,7 +152,7 @@ class ShiftedFlightsComp(om.ExplicitComponent):
             )
         target = float(np.ravel(inputs["target_altitude"])[0])
         failed = (res["status"] != 0.0) | ~np.isfinite(ins) | ~np.isfinite(other)
-        for j, mode in enumerate(self._modes):
+        for j, mode in enumerate(self.failure_modes):
             apse = (ins if mode.apse == "insertion" else other)[j::k]
             apse = np.where(failed[j::k], target + mode.side * FAILED_APSE, apse)
             outputs[mode.quantity] = apse

@@ -117,3 +117,24 @@ def test_population_rows_are_the_one_design_model(guided):
         assert rows[0] == single.get_val(mode.quantity)[0]  # bit for bit
         assert rows[2] == rows[0]
         assert rows[1] != rows[0]  # a longer third stage flies another flight
+
+
+def test_the_group_differentiates_the_shifted_flights(guided):
+    """compute_totals of a B constraint: the TrajectoryGroup's finite differences cover it."""
+    case, design = guided
+    prob = problem_at(case.with_reliability(0.997, POINTS), design)
+    totals = prob.compute_totals(
+        of=["b4_other_apse_low", "b1_insertion_apse_high"], wrt=["motor_length", "vertical_time"]
+    )
+    for of in ("b4_other_apse_low", "b1_insertion_apse_high"):
+        for wrt, h in (("motor_length", 1e-4), ("vertical_time", 1e-3)):
+            x0 = float(prob.get_val(wrt)[0])
+            vals = []
+            for x in (x0 - h, x0 + h):
+                prob.set_val(wrt, x)
+                prob.run_model()
+                vals.append(float(prob.get_val(of)[0]))
+            prob.set_val(wrt, x0)
+            prob.run_model()
+            central = (vals[1] - vals[0]) / (2 * h)  # model units, as compute_totals
+            assert float(totals[of, wrt][0, 0]) == pytest.approx(central, rel=2e-3, abs=1e-6)
