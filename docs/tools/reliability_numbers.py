@@ -10,8 +10,8 @@ fits' quality) and the deterministic and robust designs side by side (mass penal
 constraints on their bounds).
 
 Usage: ``python docs/tools/reliability_numbers.py [--case CASE] [--probability P]
-[--out DIR] [--summary DIR/reliability.json]`` (the paper case: about 5 minutes a cycle on
-two cores).
+[--set NAME=VALUE ...] [--out DIR] [--summary DIR/reliability.json]`` (the paper case:
+about 5-9 minutes a cycle on two cores).
 """
 
 from __future__ import annotations
@@ -56,15 +56,15 @@ def main() -> None:  # pragma: no cover - documentation helper
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default=str(CASE))
     ap.add_argument("--probability", type=float, default=0.997)
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--out", default="runs/reliability-numbers")
     ap.add_argument("--summary", help="a finished run's reliability.json: print it only")
     a = ap.parse_args()
     if a.summary:
         summary = json.loads(Path(a.summary).read_text())
     else:
-        summary = optimize_reliable(
-            load_case(a.case), a.probability, a.out, progress=True, overwrite=True
-        )
+        case = load_case(a.case).with_overrides(dict(kv.split("=", 1) for kv in a.set))
+        summary = optimize_reliable(case, a.probability, a.out, progress=True, overwrite=True)
     print(cycle_table(summary))
     print()
     print(format_reliability(summary))

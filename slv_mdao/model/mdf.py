@@ -3,7 +3,8 @@
 Data flow (no feedback, so no solver is needed; see ``docs/architecture.md``)::
 
     design (IVC) -> stage1/stage2 (catalog) -> stage3 (motor sizing) -> structure -> mass
-                 -> geometry -> trajectory [aero (CD/CL tables) -> flight] -> orbit
+                 -> geometry -> trajectory [aero (CD/CL tables) -> flight
+                 [-> shifted (the flights at a reliability design's shifted points)]] -> orbit
                  (two-body elements at injection; mean elements with J2) [-> orbit_plane
                  (inclination, RAAN; 3-D flight)] -> constraints, objective
 
