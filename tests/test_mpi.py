@@ -223,12 +223,14 @@ def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path, h
         stderr=subprocess.PIPE,
         env=env(),
     )
+    ranks: list[int] = []
     try:
         t0 = time.time()
         while time.time() - t0 < 300 and proc.poll() is None:
             if count_cases(out) >= 300:
+                ranks = descendants(proc.pid)
                 if how == "SIGKILL":
-                    for pid in descendants(proc.pid):
+                    for pid in ranks:
                         os.kill(pid, signal.SIGKILL)
                 else:
                     proc.send_signal(getattr(signal, how))
@@ -238,6 +240,11 @@ def test_a_stopped_mpi_run_resumes_to_the_serial_result(serial_runs, tmp_path, h
     finally:
         if proc.poll() is None:
             proc.kill()
+    # mpiexec can exit before a rank it signalled has: the stopped run is over only when
+    # every rank is (a resume before that is refused as a folder in use, as it should be)
+    t0 = time.time()
+    while time.time() - t0 < 120 and any(Path(f"/proc/{pid}").exists() for pid in ranks):
+        time.sleep(0.1)
     err = err.decode()
     ref = serial_runs["PairNichingGA"]
     total = result(ref)["evaluations"]
