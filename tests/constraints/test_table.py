@@ -104,6 +104,13 @@ def test_catalog_prescreen():
     [
         PAPER_CONSTRAINTS,
         tuple(c.output for c in active_constraints("orbit", {"max_eccentricity": 0.01})),
+        # a reliability-based design: B1-B4 on the shifted flights' apses
+        tuple(
+            c.output
+            for c in active_constraints(
+                "orbit", {c.limit: 1.0 for c in CONSTRAINT_TABLE if c.source == "reliability"}
+            )
+        ),
     ],
 )
 def test_component_partials(names):
