@@ -38,9 +38,14 @@ from slv_mdao.data.dispersions import DISPERSIONS
 from slv_mdao.data.reliability import MODES_BY_NAME
 from slv_mdao.population import declare_n_designs, design_shape
 from slv_mdao.trajectory.guidance import insertion_apses
-from slv_mdao.trajectory.kernel import SCALAR_INPUTS, simulate_batch
+from slv_mdao.trajectory.kernel import simulate_batch
 from slv_mdao.trajectory.orbit import injection_orbit
-from slv_mdao.trajectory.trajectory_comp import KERNEL_OPTIONS, declare_flight_options
+from slv_mdao.trajectory.trajectory_comp import (
+    KERNEL_OPTIONS,
+    add_flight_inputs,
+    declare_flight_options,
+    flight_input_shapes,
+)
 
 #: Distance (m) from the target altitude of the apse a failed shifted flight returns.
 FAILED_APSE = 1.0e7
@@ -92,18 +97,8 @@ class ShiftedFlightsComp(om.ExplicitComponent):
         if unknown or not opt["modes"]:
             raise ValueError(f"modes {opt['modes']!r}: choose from {list(MODES_BY_NAME)}")
         n = opt["n_designs"]
-        nm, na = len(opt["mach"]), len(opt["alpha_deg"])
         scalar = design_shape(n)
-        for name, (default, units, desc) in SCALAR_INPUTS.items():
-            self.add_input(name, val=default, shape=scalar, units=units, desc=desc)
-        self.add_input("CD", val=np.zeros(design_shape(n, (3, 2, nm, na))), desc="drag tables")
-        self.add_input("CL", val=np.zeros(design_shape(n, (3, nm, na))), desc="lift tables")
-        self.add_input(
-            "reference_area",
-            val=np.full(design_shape(n, 3), np.pi * 1.39**2 / 4.0),
-            units="m**2",
-            desc="aerodynamic reference area per configuration",
-        )
+        add_flight_inputs(self, n, len(opt["mach"]), len(opt["alpha_deg"]))
         self.add_input(
             "shifted_dispersions",
             val=np.array([[d.nominal for d in DISPERSIONS]] * len(opt["modes"])),
@@ -125,9 +120,7 @@ class ShiftedFlightsComp(om.ExplicitComponent):
         """Fly every design at every mode's point (one batch) and write the apses."""
         opt = self.options
         n, k = opt["n_designs"], len(self.failure_modes)
-        nm, na = len(opt["mach"]), len(opt["alpha_deg"])
-        shapes = {name: () for name in SCALAR_INPUTS}
-        shapes.update({"CD": (3, 2, nm, na), "CL": (3, nm, na), "reference_area": (3,)})
+        shapes = flight_input_shapes(len(opt["mach"]), len(opt["alpha_deg"]))
         # row design * k + mode: the design's inputs, repeated for each of its modes
         rows = {
             name: np.repeat(np.reshape(inputs[name], (n, *shape)), k, axis=0)

@@ -186,6 +186,44 @@ def declare_flight_options(options) -> None:
     )
 
 
+def flight_input_shapes(n_mach: int, n_alpha: int) -> dict[str, tuple[int, ...]]:
+    """Each input of the flight and its shape for one design (scalars ``()``, the tables)."""
+    shapes: dict[str, tuple[int, ...]] = {k: () for k in SCALAR_INPUTS}
+    shapes.update({"CD": (3, 2, n_mach, n_alpha), "CL": (3, n_mach, n_alpha)})
+    shapes["reference_area"] = (3,)
+    return shapes
+
+
+def add_flight_inputs(comp: om.ExplicitComponent, n: int, n_mach: int, n_alpha: int) -> None:
+    """Declare the flight's inputs on ``comp`` for ``n`` designs (the kernels' scalars, tables).
+
+    Shared by :class:`TrajectoryComp` and the shifted flights of a reliability-based design
+    (:class:`~slv_mdao.trajectory.shifted_flights_comp.ShiftedFlightsComp`), which read the
+    same promoted inputs.
+    """
+    scalar = design_shape(n)
+    for name, (default, units, desc) in SCALAR_INPUTS.items():
+        comp.add_input(name, val=default, shape=scalar, units=units, desc=desc)
+    comp.add_input(
+        "CD",
+        val=np.zeros(design_shape(n, (3, 2, n_mach, n_alpha))),
+        units=None,
+        desc="drag coefficient [configuration, power off/on, Mach, alpha]",
+    )
+    comp.add_input(
+        "CL",
+        val=np.zeros(design_shape(n, (3, n_mach, n_alpha))),
+        units=None,
+        desc="lift coefficient [configuration, Mach, alpha]",
+    )
+    comp.add_input(
+        "reference_area",
+        val=np.full(design_shape(n, 3), np.pi * 1.39**2 / 4.0),
+        units="m**2",
+        desc="aerodynamic reference area per configuration",
+    )
+
+
 class TrajectoryComp(om.ExplicitComponent):
     """Ascent trajectory of the three-stage solid launcher (paper Eqs. 17-26).
 
@@ -261,26 +299,7 @@ class TrajectoryComp(om.ExplicitComponent):
             raise ValueError("steps must hold 7 integers (one per phase)")
         n = self.options["n_designs"]
         scalar = design_shape(n)
-        for name, (default, units, desc) in SCALAR_INPUTS.items():
-            self.add_input(name, val=default, shape=scalar, units=units, desc=desc)
-        self.add_input(
-            "CD",
-            val=np.zeros(design_shape(n, (3, 2, nm, na))),
-            units=None,
-            desc="drag coefficient [configuration, power off/on, Mach, alpha]",
-        )
-        self.add_input(
-            "CL",
-            val=np.zeros(design_shape(n, (3, nm, na))),
-            units=None,
-            desc="lift coefficient [configuration, Mach, alpha]",
-        )
-        self.add_input(
-            "reference_area",
-            val=np.full(design_shape(n, 3), np.pi * 1.39**2 / 4.0),
-            units="m**2",
-            desc="aerodynamic reference area per configuration",
-        )
+        add_flight_inputs(self, n, nm, na)
         if self.options["earth"] == "rotating-3d" and not self.options["site"]:
             raise ValueError("earth='rotating-3d' needs a site")
         if self.options["corridor"] and self.options["earth"] != "rotating-3d":
@@ -381,9 +400,7 @@ class TrajectoryComp(om.ExplicitComponent):
         }
 
     def _per_design_shapes(self) -> dict[str, tuple[int, ...]]:
-        nm, na = len(self.options["mach"]), len(self.options["alpha_deg"])
-        shapes: dict[str, tuple[int, ...]] = {k: () for k in SCALAR_INPUTS}
-        shapes.update({"CD": (3, 2, nm, na), "CL": (3, nm, na), "reference_area": (3,)})
+        shapes = flight_input_shapes(len(self.options["mach"]), len(self.options["alpha_deg"]))
         if self.options["corridor"]:
             shapes.update({k: () for k in GEOMETRY_INPUTS})
         return shapes
