@@ -37,6 +37,11 @@ import time
 from pathlib import Path
 from typing import Any
 
+try:
+    import fcntl
+except ImportError:  # not POSIX: stale locks are taken over without the flock
+    fcntl = None
+
 from slv_mdao import safe_files
 from slv_mdao.errors import InputError
 from slv_mdao.names import (
@@ -342,8 +347,66 @@ def _describe_owner(info: dict[str, Any]) -> str:
     return f"pid {info['pid']}{since}"
 
 
+def _create_lock(path: Path, info: str) -> bool:
+    """Create the lock file ``path`` holding ``info``, whole or not at all.
+
+    The record is written to a file of this process beside it, then hard-linked to
+    ``path`` (a link fails if ``path`` exists): no other process ever reads an empty lock,
+    which it would judge stale and take over. On a file system without hard links the lock
+    is created with ``O_EXCL`` and written after.
+
+    Returns
+    -------
+    bool
+        ``False`` if ``path`` exists (held by someone, or stale).
+    """
+    fresh = path.with_name(f"{LOCK_FILE}.new-{os.getpid()}-{time.monotonic_ns()}")
+    flags = os.O_CREAT | os.O_EXCL | os.O_WRONLY | getattr(os, "O_NOFOLLOW", 0)
+    try:
+        with os.fdopen(os.open(fresh, flags, 0o644), "w") as fh:
+            fh.write(info)
+        os.link(fresh, path, follow_symlinks=False)
+        return True
+    except FileExistsError:
+        return False
+    except OSError:  # no hard links here
+        pass
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(fresh)
+    try:
+        fd = os.open(path, flags, 0o644)
+    except FileExistsError:
+        return False
+    with os.fdopen(fd, "w") as fh:
+        fh.write(info)
+    return True
+
+
+@contextlib.contextmanager
+def _takeover_mutex(folder: Path):
+    """Hold an exclusive ``flock`` on the folder itself while a stale lock is taken over.
+
+    The kernel drops it when its process dies, so it is never stale and leaves no file.
+    Where ``flock`` does not exist (not POSIX) or the file system refuses it on a folder
+    (NFS), the take-over runs without it.
+    """
+    try:
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        yield
+        return
+    try:
+        if fcntl is not None:
+            with contextlib.suppress(OSError):
+                fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # drops the flock
+
+
 class FolderLock:
-    """An exclusive lock on a folder: ``LOCK_FILE`` created with ``O_EXCL``.
+    """An exclusive lock on a folder: ``LOCK_FILE``, created whole (:func:`_create_lock`).
 
     The file holds :func:`lock_record`: the pid, the host, the time, the process's start
     time and the boot id. A lock that no process holds any more (:func:`lock_is_live`: a
@@ -352,9 +415,13 @@ class FolderLock:
     host is refused in one line that says how to clear it. A lock path that is a folder, a
     link or another file that is not regular is refused, never removed.
 
-    Taking over is a rename of the stale file to a name of this process, then a check that
-    the renamed file is the one judged stale (its inode), so that of two processes taking
-    over the same stale lock at once, one wins and the other sees the winner's lock.
+    Taking over happens under an exclusive ``flock`` of the folder (:func:`_takeover_mutex`):
+    the lock is read, judged and moved aside by one process at a time, and a second process
+    that judged the same stale lock reads the winner's fresh lock once it gets the ``flock``
+    and is refused. Without it, one process could move aside the fresh lock of another and a
+    third create its own: two holders. The moved-aside file is checked to be the one judged
+    (its inode) and put back otherwise (a lock released and taken between the reading and
+    the move, possible only under :func:`break_locks`).
 
     Parameters
     ----------
@@ -384,10 +451,7 @@ class FolderLock:
         info = json.dumps(lock_record())
         for _ in range(5):
             try:
-                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                self._take_over_stale()
-                continue
+                created = _create_lock(self.path, info)
             except OSError as exc:
                 raise InputError(
                     "command line",
@@ -395,47 +459,48 @@ class FolderLock:
                     str(self.folder),
                     f"cannot create its lock {self.path} ({exc.strerror})",
                 ) from None
-            with os.fdopen(fd, "w") as fh:
-                fh.write(info)
-            self.held = True
-            return self
+            if created:
+                self.held = True
+                return self
+            self._take_over_stale()
         raise InputError("command line", self.flag, str(self.folder), "cannot take its lock")
 
     def _take_over_stale(self) -> None:
         """Remove the lock file if it is stale (or broken on purpose); refuse a live one."""
-        owner, ident = _read_lock(self.path, self.flag)
-        if ident is None:  # gone meanwhile: try again
-            return
-        live = lock_is_live(owner) and owner["pid"] != os.getpid()
-        if live and not _BREAK_LOCKS[0]:
-            raise InputError(
-                "command line",
-                self.flag,
-                str(self.folder),
-                f"in use by another slv-mdao process ({_describe_owner(owner)}, on this "
-                "host); wait for it to end, or, if that process is not slv-mdao working on "
-                f"this folder, pass --break-lock (or delete {self.path})",
-            )
-        if live:
-            print(
-                f"slv-mdao: warning: --break-lock: taking over the lock of "
-                f"{_describe_owner(owner)} on {self.folder}",
-                file=sys.stderr,
-                flush=True,
-            )
-        aside = self.path.with_name(f"{LOCK_FILE}.stale-{os.getpid()}-{time.monotonic_ns()}")
-        try:
-            os.rename(self.path, aside)
-        except FileNotFoundError:  # another process took it over first
-            return
-        try:
-            st = os.lstat(aside)
-            if (st.st_dev, st.st_ino) != ident:  # a fresh lock of a process that took over
-                with contextlib.suppress(OSError):
-                    os.link(aside, self.path, follow_symlinks=False)
-        finally:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(aside)
+        with _takeover_mutex(self.folder):
+            owner, ident = _read_lock(self.path, self.flag)
+            if ident is None:  # gone meanwhile: try again
+                return
+            live = lock_is_live(owner) and owner["pid"] != os.getpid()
+            if live and not _BREAK_LOCKS[0]:
+                raise InputError(
+                    "command line",
+                    self.flag,
+                    str(self.folder),
+                    f"in use by another slv-mdao process ({_describe_owner(owner)}, on this "
+                    "host); wait for it to end, or, if that process is not slv-mdao working "
+                    f"on this folder, pass --break-lock (or delete {self.path})",
+                )
+            if live:
+                print(
+                    f"slv-mdao: warning: --break-lock: taking over the lock of "
+                    f"{_describe_owner(owner)} on {self.folder}",
+                    file=sys.stderr,
+                    flush=True,
+                )
+            aside = self.path.with_name(f"{LOCK_FILE}.stale-{os.getpid()}-{time.monotonic_ns()}")
+            try:
+                os.rename(self.path, aside)
+            except FileNotFoundError:  # released meanwhile
+                return
+            try:
+                st = os.lstat(aside)
+                if (st.st_dev, st.st_ino) != ident:  # released and taken meanwhile
+                    with contextlib.suppress(OSError):
+                        os.link(aside, self.path, follow_symlinks=False)
+            finally:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(aside)
 
     def release(self) -> None:
         """Remove the lock file (if this process holds it)."""

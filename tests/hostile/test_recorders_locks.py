@@ -340,7 +340,7 @@ def test_a_lock_path_that_is_not_a_file_is_refused_in_one_line(
 
 @pytest.mark.slow  # a whole report or two processes: in CI's slow selection
 def test_two_processes_taking_over_one_stale_lock_one_wins(tmp_path):
-    """The take-over renames the stale file and checks its inode: never two holders.
+    """Three processes find one stale lock at once: never two holders.
 
     Each process says whether it holds the lock, and a holder keeps it until every
     process has said so (its standard input closes).
@@ -372,6 +372,82 @@ def test_two_processes_taking_over_one_stale_lock_one_wins(tmp_path):
             p.communicate(timeout=60)
         assert outs == ["held", "refused", "refused"], outs
         assert not (tmp_path / LOCK_FILE).exists()
+
+
+#: A process of the interleaving test: ``os.rename`` waits ``before`` and ``after`` seconds
+#: (the window in which another process acts), each round starts at a "go" line and ends at
+#: a "release" line.
+_SLOW_TAKER = """
+import os, sys, time
+from slv_mdao.storage.folder import FolderLock
+from slv_mdao.errors import InputError
+before, after = float(sys.argv[2]), float(sys.argv[3])
+rename = os.rename
+def slow_rename(src, dst):
+    time.sleep(before); rename(src, dst); time.sleep(after)
+os.rename = slow_rename
+print("ready", flush=True)
+for line in sys.stdin:
+    if line.strip() != "go":
+        continue
+    try:
+        lock = FolderLock(sys.argv[1]).acquire()
+    except InputError:
+        print("refused", flush=True); lock = None
+    else:
+        print("held", flush=True)
+    sys.stdin.readline()  # release
+    if lock is not None:
+        lock.release()
+    print("released", flush=True)
+"""
+
+
+@pytest.mark.slow  # three processes: in CI's slow selection
+def test_a_taker_that_judged_the_stale_lock_never_moves_the_winners_lock(tmp_path):
+    """The interleaving that once gave two holders, forced by slow renames.
+
+    A and B both read the same stale lock. A moves it aside after 0.2 s and creates its
+    own; B, slower (0.5 s), would move A's fresh lock aside and, finding it is not the
+    stale one, put it back 0.5 s later; C, starting in that gap, would create its own: A
+    and C both held. The take-over's ``flock`` makes B wait for A and read A's lock: one
+    holder every round.
+    """
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    roles = {"A": (0.2, 0.0), "B": (0.5, 0.5), "C": (0.0, 0.0)}
+    procs = {
+        name: subprocess.Popen(
+            [sys.executable, "-c", _SLOW_TAKER, str(tmp_path), str(b), str(a)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            env=env,
+            text=True,
+        )
+        for name, (b, a) in roles.items()
+    }
+    try:
+        assert all(p.stdout.readline().strip() == "ready" for p in procs.values())
+
+        def send(name, line):
+            procs[name].stdin.write(line + "\n")
+            procs[name].stdin.flush()
+
+        for _ in range(3):
+            (tmp_path / LOCK_FILE).write_text(json.dumps({"pid": 1, "host": "otherhost"}))
+            send("A", "go")
+            send("B", "go")
+            time.sleep(0.7)  # A holds; B (on the old take-over) has A's lock aside
+            send("C", "go")
+            outs = {name: p.stdout.readline().strip() for name, p in procs.items()}
+            for name in procs:
+                send(name, "release")
+            assert all(p.stdout.readline().strip() == "released" for p in procs.values())
+            assert sorted(outs.values()) == ["held", "refused", "refused"], outs
+            assert not (tmp_path / LOCK_FILE).exists()
+    finally:
+        for p in procs.values():
+            p.stdin.close()
+            p.wait(timeout=60)
 
 
 def test_lock_owner_is_none_for_a_folder_lock(tmp_path):
