@@ -68,6 +68,7 @@ from slv_mdao.data.parameters import (
 from slv_mdao.data.ranges import Range
 from slv_mdao.data.reliability import MODES_BY_NAME, POINT_RANGE, PROBABILITY_RANGE
 from slv_mdao.data.textfile import read_text
+from slv_mdao.data.trim import TRIM_FIELDS
 from slv_mdao.errors import InputError
 from slv_mdao.names import (
     ALGORITHMS,
@@ -301,6 +302,9 @@ class Case:
     #: in standard deviations; :mod:`slv_mdao.data.reliability`); empty: a deterministic
     #: design
     reliability: dict[str, Any] = field(default_factory=dict)
+    #: ``[trim]``: the trim stage (``delta_v``, ``dry_mass``, ``specific_impulse``, ``aim``,
+    #: ``perigee_floor``; :mod:`slv_mdao.data.trim`); empty: none
+    trim: dict[str, float] = field(default_factory=dict)
 
     def reliability_modes(self) -> tuple[str, ...]:
         """The failure modes whose shifted points the case gives, in the order of B1-B4."""
@@ -669,6 +673,7 @@ def parse_case(
             "range",
             "guidance",
             "reliability",
+            "trim",
         }
     )
     title = top.get("title", "untitled case", (str,), "a string")
@@ -697,6 +702,7 @@ def parse_case(
     site = _parse_site(source, top.get("site", None), mission, model, "site" in data)
     dispersions = _parse_dispersions(source, top.get("dispersions", {}))
     guidance = _parse_guidance(source, top.get("guidance", {}), model)
+    trim = _parse_trim(source, top.get("trim", None))
     top.finish()
     return Case(
         source=source,
@@ -724,6 +730,7 @@ def parse_case(
         guidance=guidance,
         accuracy=accuracy,
         reliability=reliability,
+        trim=trim,
     )
 
 
@@ -860,6 +867,24 @@ def _parse_guidance(source: str, table: Any, model: dict[str, Any]) -> dict[str,
             "is implemented for the 2-D flight over a non-rotating Earth only (no [site])",
         )
     return guidance
+
+
+def _parse_trim(source: str, table: Any) -> dict[str, float]:
+    """``[trim]``: the trim stage, each field in its :data:`~slv_mdao.data.trim.TRIM_FIELDS` range.
+
+    Absent: no trim stage (an empty dict). Present, even empty: a trim stage with the
+    defaults of the fields it does not give.
+    """
+    if table is None:
+        return {}
+    reader = _Reader(source, table, "trim")
+    reader.check_known(set(TRIM_FIELDS))
+    trim = {
+        key: reader.number(key, default, positive=False, rng=rng)
+        for key, (default, rng) in TRIM_FIELDS.items()
+    }
+    reader.finish()
+    return trim
 
 
 def _parse_accuracy(source: str, mission: Any) -> dict[str, float]:

@@ -204,6 +204,12 @@ GUIDANCE_BAD = [
     ("[mission.accuracy]\nother_apse = 50.0e6\n", "mission.accuracy.other_apse", "not physical"),
     ("[mission.accuracy]\ninclination = nan\n", "mission.accuracy.inclination", "finite"),
     ("[mission.accuracy]\nperigee = 1.0\n", "mission.accuracy.perigee", "unknown key"),
+    ("[trim]\ndelta_v = -1.0\n", "trim.delta_v", "not physical"),
+    ("[trim]\ndelta_v = 60.0e3\n", "trim.delta_v", "looks like mm/s"),
+    ('[trim]\ndry_mass = "15"\n', "trim.dry_mass", "must be a number"),
+    ("[trim]\nspecific_impulse = 2157.0\n", "trim.specific_impulse", "not physical"),
+    ("[trim]\naim = 1.5\n", "trim.aim", "not physical"),
+    ("[trim]\ndeltav = 60.0\n", "trim.deltav", "did you mean 'delta_v'"),
 ]
 
 
@@ -231,6 +237,18 @@ def test_guidance_and_accuracy_defaults_and_values(tmp_path, paper_case):
     # the effective case reads back the same
     again = load_case(write(tmp_path, case.to_toml()))
     assert again.guidance == case.guidance and again.accuracy == case.accuracy
+
+
+def test_trim_table_defaults_and_values(tmp_path, paper_case):
+    from slv_mdao.data.trim import TRIM_DEFAULTS
+
+    assert paper_case.trim == {}  # the paper's vehicle has no trim stage
+    case = load_case(write(tmp_path, TEXT + "\n[trim]\n"))
+    assert case.trim == TRIM_DEFAULTS
+    case = load_case(write(tmp_path, TEXT + "\n[trim]\ndelta_v = 80.0\ndry_mass = 12.0\n"))
+    assert case.trim == {**TRIM_DEFAULTS, "delta_v": 80.0, "dry_mass": 12.0}
+    again = load_case(write(tmp_path, case.to_toml()))  # the effective case reads back
+    assert again.trim == case.trim
 
 
 def test_closed_loop_is_refused_for_the_3d_flight(tmp_path):

@@ -391,3 +391,35 @@ def test_the_accuracy_band_open_and_closed_loop(paper_case, tmp_path):
     p_open = runs["open"]["probability_within_accuracy_band"]
     p_closed = runs["closed"]["probability_within_accuracy_band"]
     assert p_closed > p_open + 0.3, (p_open, p_closed)
+
+
+def test_a_trim_stage_brings_the_flights_it_can_afford_into_the_band(tmp_path, monkeypatch):
+    """The same 40 guided flights with and without a trim stage (its mass made small, so
+    that the vehicle flies nearly as before; with it the design misses O1 by a little, which
+    is not this test's subject): every flight the trim corrects within its budget
+    ends inside the band (it aims at half of it), none spends more than the budget, and
+    P(within the band) can only rise; the summary says what the budget bought."""
+    base = _closed_loop_case()
+    trim = load_case_from_text(
+        base.to_toml() + "\n[trim]\ndelta_v = 100.0\ndry_mass = 0.0\n", tmp_path
+    )
+    runs, tables = {}, {}
+    for name, case in (("plain", base), ("trim", trim)):
+        design = json.loads(GOLDEN.read_text())["design"]
+        folder = infeasible_run_of(tmp_path / name, case, design, monkeypatch)
+        runs[name] = run_dispersions(folder, samples=40, seed=5)
+        tables[name] = read_samples(folder / "dispersions" / "samples.csv")
+    t = tables["trim"]
+    used = t["trim_delta_v_used"]
+    assert np.all(used <= 100.0 + 1e-9) and np.any(used > 0.0)
+    apses = np.vstack([t["trimmed_insertion_altitude"], t["trimmed_other_altitude"]])
+    afforded = (t["status"] == 0.0) & (used < 100.0 - 1e-9) & (apses.min(axis=0) >= 100e3)
+    assert afforded.sum() >= 10
+    assert accuracy_band_hits(trim, t)[afforded].all()
+    assert np.all(np.abs(t["trimmed_insertion_altitude"][afforded] - 600e3) <= 10e3 + 1e-3)
+    summary = runs["trim"]["trim"]
+    assert summary["delta_v"] == 100.0 and runs["plain"]["trim"] is None
+    assert summary["probability_budget_spent"] == pytest.approx(np.mean(used >= 100.0 - 1e-9))
+    p_plain = runs["plain"]["probability_within_accuracy_band"]
+    p_trim = runs["trim"]["probability_within_accuracy_band"]
+    assert p_trim >= p_plain + 0.2, (p_plain, p_trim)

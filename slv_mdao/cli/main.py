@@ -97,6 +97,15 @@ def format_evaluation(res: dict[str, Any], paper: dict[str, Any] | None = None) 
             paper.get("stage3_structural_mass"),
         ),
         ("stage-3 mass fraction", "-", s3["mass_fraction"], paper.get("stage3_mass_fraction")),
+        *(
+            [
+                ("trim stage mass", "kg", res["trim"]["module_mass_kg"], None),
+                ("trim propellant mass", "kg", res["trim"]["propellant_mass_kg"], None),
+                ("trim velocity budget", "m/s", res["trim"]["delta_v_m_s"], None),
+            ]
+            if "trim" in res
+            else []
+        ),
         ("stage-3 vacuum thrust", "N", s3["thrust_vac_N"], paper.get("stage3_thrust")),
         ("stage-3 vacuum Isp", "m/s", s3["isp_vac_m_s"], paper.get("stage3_isp")),
         (

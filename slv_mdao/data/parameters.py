@@ -31,6 +31,7 @@ from slv_mdao.data.dispersions import (
     OFFSET_VALUE_RANGE,
 )
 from slv_mdao.data.ranges import ISP_SLIPS, Range
+from slv_mdao.data.trim import TRIM_FLIGHT_INPUTS, TRIM_MASS_INPUTS
 
 INF = math.inf
 
@@ -449,6 +450,10 @@ SET_ELSEWHERE: dict[str, str] = {
     # the shifted flights of a reliability-based design (slv_mdao.data.reliability)
     "shifted_dispersions": "[reliability.points] (in sigmas of [dispersions])",
     "target_altitude": "[mission] orbit_altitude",
+    # the trim stage (slv_mdao.data.trim)
+    **{name: f"[trim] {key}" for name, key in TRIM_MASS_INPUTS.items()},
+    "trim_module_mass": "[trim] (its dry mass and the propellant of its delta_v)",
+    **TRIM_FLIGHT_INPUTS,
 }
 
 #: The propellant file's fields and the range each is checked against.

@@ -14,6 +14,7 @@ INPUTS = {
     "instrument_module_mass": (50.0, "instrument module mass m_IM"),
     "deployment_module_mass": (50.0, "payload deployment module mass m_PDM"),
     "fairing_mass": (50.0, "payload fairing mass, jettisoned in flight"),
+    "trim_module_mass": (0.0, "trim stage with its propellant m_trim (0: no trim stage)"),
 }
 
 
@@ -23,8 +24,12 @@ class VehicleMassComp(CheckedComponent):
     Equations::
 
         m_03    = m_st + m_gn                         (Eq. 13)
-        m_inert = m_IM + m_PDM + m_PAY                (Eq. 14, the mass carried to orbit)
+        m_inert = m_IM + m_PDM + m_PAY + m_trim       (Eq. 14, the mass carried to orbit)
         m_LV    = m_01 + m_02 + m_03 + m_inert + m_fairing   (Eq. 12 plus the fairing)
+
+    ``m_trim`` is the trim stage of a case with ``[trim]``
+    (:class:`~slv_mdao.mass.trim_stage_comp.TrimStageComp`), zero otherwise: the paper's
+    vehicle has none.
 
     The fairing term is what reproduces the paper's 23,530 kg (``docs/paper-notes.md``
     section 1.2). Interstage structures are taken as part of the catalog motors' inert masses.
@@ -40,7 +45,7 @@ class VehicleMassComp(CheckedComponent):
             "upper_mass",
             val=200.0,
             units="kg",
-            desc="payload + instrument + deployment modules, carried to orbit",
+            desc="payload + instrument + deployment modules (+ trim stage), carried by stage 3",
         )
         self.add_output("gross_mass", val=23530.0, units="kg", desc="gross lift-off mass m_LV")
         self.add_output(
@@ -54,7 +59,12 @@ class VehicleMassComp(CheckedComponent):
         )
         self.declare_design_partials(
             "upper_mass",
-            ["payload_mass", "instrument_module_mass", "deployment_module_mass"],
+            [
+                "payload_mass",
+                "instrument_module_mass",
+                "deployment_module_mass",
+                "trim_module_mass",
+            ],
             val=1.0,
         )
         self.declare_design_partials("gross_mass", list(INPUTS), val=1.0)
@@ -70,6 +80,7 @@ class VehicleMassComp(CheckedComponent):
             inputs["payload_mass"]
             + inputs["instrument_module_mass"]
             + inputs["deployment_module_mass"]
+            + inputs["trim_module_mass"]
         )
         outputs["stage3_mass"] = m3
         outputs["upper_mass"] = upper

@@ -29,6 +29,7 @@ import openmdao.api as om
 from slv_mdao.case import Case
 from slv_mdao.constraints.constraints_comp import ConstraintsComp
 from slv_mdao.mass.motor_structure_comp import MotorStructureComp
+from slv_mdao.mass.trim_stage_comp import TrimStageComp
 from slv_mdao.mass.vehicle_length_comp import VehicleLengthComp
 from slv_mdao.mass.vehicle_mass_comp import VehicleMassComp
 from slv_mdao.names import MOTOR_SLOTS, motor_index_name
@@ -113,6 +114,8 @@ class LaunchVehicleMDF(om.Group):
 
         self.add_subsystem("stage3", SolidMotorComp(n_designs=n), promotes=["*"])
         self.add_subsystem("structure", MotorStructureComp(n_designs=n), promotes=["*"])
+        if case.trim:  # its mass rides on the third stage
+            self.add_subsystem("trim", TrimStageComp(n_designs=n), promotes=["*"])
         self.add_subsystem("mass", VehicleMassComp(n_designs=n), promotes=["*"])
         self.add_subsystem("geometry", VehicleLengthComp(n_designs=n), promotes=["*"])
         self.add_subsystem(
@@ -130,6 +133,7 @@ class LaunchVehicleMDF(om.Group):
                 corridor=dict(case.range) or None,
                 guidance=case.guidance_options(),
                 shifted_modes=case.reliability_modes(),
+                trim=bool(case.trim),
             ),
             promotes=["*"],
         )

@@ -15,6 +15,7 @@ from slv_mdao.adapter import is_automatic_ivc_output
 from slv_mdao.case import CONTINUOUS_VARIABLES, Case
 from slv_mdao.data.constraints import BY_LIMIT
 from slv_mdao.data.materials import material_inputs, propellant_inputs
+from slv_mdao.data.trim import TRIM_MASS_INPUTS
 from slv_mdao.errors import InputError
 from slv_mdao.feasibility import FEASIBILITY_TOL
 from slv_mdao.model.mdf import LaunchVehicleMDF
@@ -61,6 +62,13 @@ def case_input_values(case: Case) -> dict[str, float]:
     if case.reliability_modes():  # the shifted flights of a reliability-based design
         values["shifted_dispersions"] = shifted_values(case.reliability["points"], case.dispersions)
         values["target_altitude"] = case.mission["orbit_altitude"]
+    for name, key in TRIM_MASS_INPUTS.items() if case.trim else ():
+        values[name] = case.trim[key]
+    if case.trim and case.reliability_modes():  # the shifted flights are trimmed
+        values["trim_aim"] = case.trim["aim"]
+        values["trim_perigee_floor"] = case.trim["perigee_floor"]
+        values["accuracy_insertion_apse"] = case.accuracy["insertion_apse"]
+        values["accuracy_other_apse"] = case.accuracy["other_apse"]
     values.update(case.parameters)
     return values
 

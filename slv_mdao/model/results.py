@@ -182,6 +182,12 @@ def results_of(prob: om.Problem, case: Case) -> dict[str, Any]:
         "constraints": {name: f(name) for name in case.constraint_names},
         "impacts": impacts_of(prob),
     }
+    if case.trim:  # the trim stage (a case with [trim]): its mass and budget
+        res["trim"] = {
+            "module_mass_kg": f("trim_module_mass", "kg"),
+            "propellant_mass_kg": f("trim_propellant_mass", "kg"),
+            "delta_v_m_s": f("trim_delta_v", "m/s"),
+        }
     res["max_violation"] = max_violation(res["constraints"])
     res["feasible"] = is_feasible(res["constraints"])
     return res

@@ -64,7 +64,7 @@ from slv_mdao.names import (
 )
 from slv_mdao.storage.folder import FolderLock
 from slv_mdao.storage.json_files import check_design, read_folder_json
-from slv_mdao.trajectory.guidance import within_accuracy_band
+from slv_mdao.trajectory.guidance import apses_within_band, insertion_apses
 from slv_mdao.trajectory.impact import (
     BODIES,
     GEOMETRY_INPUTS,
@@ -74,6 +74,7 @@ from slv_mdao.trajectory.impact import (
 )
 from slv_mdao.trajectory.mean_elements import mean_injection_orbit
 from slv_mdao.trajectory.orbit import injection_orbit, orbit_plane
+from slv_mdao.trajectory.trim import trim_correction
 
 #: Largest number of samples of one analysis (a memory and time bound: 10**6 samples are
 #: about 10 minutes of flights and a 0.5 GB CSV).
@@ -89,6 +90,9 @@ ORBIT_OUTPUTS = (
     "perigee_altitude",
     "apogee_altitude",
 )
+#: Columns of a case with a trim stage: the apses after its burns and the budget they used.
+TRIM_COLUMNS = ("trimmed_insertion_altitude", "trimmed_other_altitude", "trim_delta_v_used")
+
 #: Injection quantities summarized by mean and 3-sigma, JSON key -> model output.
 INJECTION_SUMMARY = {
     "perigee_altitude_m": "perigee_altitude",
@@ -165,6 +169,7 @@ class FlightSampler:
         self.specs = [c for c in CONSTRAINT_TABLE if c.output in case.constraint_names]
         self.flight_outputs = tuple(self.flight._output_table())
         self.plane_outputs = ("inclination", "raan", "inclination_error") if self.three_d else ()
+        self.trim_outputs = TRIM_COLUMNS if case.trim else ()
         flown = set(self.flight_outputs) | set(ORBIT_OUTPUTS) | set(self.plane_outputs)
         # the constraint component's own inputs (its units): quantities not flown, limits
         self.fixed: dict[str, np.ndarray] = {}
@@ -187,6 +192,7 @@ class FlightSampler:
             *self.flight_outputs,
             *ORBIT_OUTPUTS,
             *self.plane_outputs,
+            *self.trim_outputs,
             *(c.output for c in self.specs),
             *(col for cols in self.impact_columns.values() for col in cols.values()),
             "orbit",
@@ -228,6 +234,8 @@ class FlightSampler:
                 )
                 res.update(plane)
                 res["inclination_error"] = plane["inclination"] - self.target_inclination
+            if self.trim_outputs:
+                res.update(self.trimmed(res))
             values = {**self.fixed, **res}
             for c in self.specs:
                 res[c.output] = margin(
@@ -256,6 +264,33 @@ class FlightSampler:
         flat["orbit"] = 1 if ok else 0
         flat["error"] = error
         return flat
+
+    def trimmed(self, res: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        """The trim stage's correction of one flight's orbit (:data:`TRIM_COLUMNS`).
+
+        :func:`~slv_mdao.trajectory.trim.trim_correction` of its insertion and other apse,
+        with the case's ``[trim]`` and ``[mission.accuracy]``; a flight that did not end
+        normally is not trimmed.
+        """
+        trim = self.case.trim
+        ins, other = insertion_apses(
+            res["final_altitude"], res["perigee_altitude"], res["apogee_altitude"]
+        )
+        budget = trim["delta_v"] if float(np.ravel(res["status"])[0]) == 0.0 else 0.0
+        out = trim_correction(
+            ins,
+            other,
+            self.case.mission["orbit_altitude"],
+            self.case.accuracy,
+            budget,
+            trim["aim"],
+            trim["perigee_floor"],
+        )
+        return {
+            "trimmed_insertion_altitude": out["insertion_altitude"],
+            "trimmed_other_altitude": out["other_altitude"],
+            "trim_delta_v_used": out["delta_v_used"],
+        }
 
 
 #: Quantities of each body's impact recorded per sample (keys of its ``impacts`` entry).
@@ -638,17 +673,32 @@ def accuracy_band_hits(case: Case, table: Mapping[str, np.ndarray]) -> np.ndarra
     return band_hits(table, case.accuracy, case.mission["orbit_altitude"])
 
 
+def judged_apses(table: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The insertion and other apse (m) each sample is judged on.
+
+    After the trim stage's burns when the table has its columns (:data:`TRIM_COLUMNS`), else
+    those of the injection orbit (:func:`~slv_mdao.trajectory.guidance.insertion_apses`).
+    """
+    if "trimmed_insertion_altitude" in table:
+        return (
+            np.asarray(table["trimmed_insertion_altitude"], dtype=float),
+            np.asarray(table["trimmed_other_altitude"], dtype=float),
+        )
+    return insertion_apses(
+        table["final_altitude"], table["perigee_altitude"], table["apogee_altitude"]
+    )
+
+
 def band_hits(
     table: Mapping[str, np.ndarray], accuracy: Mapping[str, float], target_altitude: float
 ) -> np.ndarray:
-    """:func:`accuracy_band_hits` for a band and target altitude given as such (m, deg)."""
-    inside = within_accuracy_band(
-        table["final_altitude"],
-        table["perigee_altitude"],
-        table["apogee_altitude"],
-        target_altitude,
-        accuracy,
-        table.get("inclination_error"),
+    """:func:`accuracy_band_hits` for a band and target altitude given as such (m, deg).
+
+    Judged on :func:`judged_apses` (after the trim, for a case with a trim stage).
+    """
+    ins, other = judged_apses(table)
+    inside = apses_within_band(
+        ins, other, target_altitude, accuracy, table.get("inclination_error")
     )
     return inside & (np.asarray(table["status"]) == 0.0)
 
@@ -657,13 +707,34 @@ def safe_orbit_hits(case: Case, table: Mapping[str, np.ndarray]) -> np.ndarray:
     """Which samples end normally in a closed orbit whose perigee is a safe one.
 
     The perigee altitude at least ``[mission.accuracy] safe_perigee`` and a finite apogee
-    (an ellipse, not an escape); a failed flight is not.
+    (an ellipse, not an escape), of :func:`judged_apses` (after the trim stage's burns if
+    the case has one); a failed flight is not.
     """
-    perigee = np.asarray(table["perigee_altitude"], dtype=float)
-    apogee = np.asarray(table["apogee_altitude"], dtype=float)
+    ins, other = judged_apses(table)
     with np.errstate(invalid="ignore"):
+        perigee, apogee = np.minimum(ins, other), np.maximum(ins, other)
         ok = (perigee >= case.accuracy["safe_perigee"]) & np.isfinite(apogee)
     return ok & (np.asarray(table["status"]) == 0.0)
+
+
+def _trim_summary(case: Case, table: Mapping[str, np.ndarray]) -> dict[str, Any] | None:
+    """The trim stage of the analysis: its settings and the budget its flights used."""
+    if not case.trim:
+        return None
+    used = np.asarray(table["trim_delta_v_used"], dtype=float)
+    ok = np.asarray(table["status"]) == 0.0
+    spent = used[ok & np.isfinite(used)]
+    return {
+        **case.trim,
+        "delta_v_used_percentiles_m_s": {
+            f"{q:g}": float(np.percentile(spent, q)) if spent.size else None
+            for q in (50.0, 90.0, 99.0, 100.0)
+        },
+        # a flight that spent the whole budget (its orbit moved as far as the propellant allowed)
+        "probability_budget_spent": float(np.mean(ok & (used >= case.trim["delta_v"] * (1 - 1e-9))))
+        if case.trim["delta_v"] > 0
+        else 0.0,
+    }
 
 
 def _summary(
@@ -732,6 +803,7 @@ def _summary(
         "probability_within_accuracy_band": float(np.mean(band)),
         "probability_within_accuracy_band_95ci": [band_lo, band_hi],
         "nominal_within_accuracy_band": nominal_in_band,
+        "trim": _trim_summary(case, table),
         "probability_safe_orbit": float(np.mean(safe)),
         "probability_safe_orbit_95ci": [safe_lo, safe_hi],
         "failed_flights": failed,

@@ -78,6 +78,7 @@ from slv_mdao.names import (
 from slv_mdao.optimization.dispersions import (
     band_hits,
     fly_samples,
+    judged_apses,
     read_best_design,
     run_dispersions,
 )
@@ -95,10 +96,12 @@ def initial_beta(probability: float, n_modes: int = len(FAILURE_MODES)) -> float
 def mode_failures(
     table: dict[str, np.ndarray], target: float, accuracy: dict[str, float]
 ) -> dict[str, np.ndarray]:
-    """Which samples fail each mode (a flight that did not end normally fails every one)."""
-    ins, other = insertion_apses(
-        table["final_altitude"], table["perigee_altitude"], table["apogee_altitude"]
-    )
+    """Which samples fail each mode (a flight that did not end normally fails every one).
+
+    Judged on the apses of :func:`~slv_mdao.optimization.dispersions.judged_apses` (after
+    the trim stage's burns, for a case with one), as the verification judges them.
+    """
+    ins, other = judged_apses(table)
     lost = (np.asarray(table["status"]) != 0.0) | ~np.isfinite(ins) | ~np.isfinite(other)
     out = {}
     for m in FAILURE_MODES:

@@ -54,6 +54,15 @@ def format_dispersions(summary: Mapping[str, Any]) -> str:
         f"P(injection constraints {targets} met) = {_p(summary, 'probability_injection_targets')}",
         f"most exceeded {worst[0]} ({worst[1]:.3f})",
     ]
+    trim = summary.get("trim")
+    if trim:  # the band and the safe orbit were judged after the trim stage's burns
+        used = trim["delta_v_used_percentiles_m_s"]
+        median = f"{used['50']:.1f}" if used.get("50") is not None else "?"
+        parts.insert(
+            1,
+            f"after the trim stage's burns (budget {trim['delta_v']:g} m/s, median used "
+            f"{median} m/s, all of it in {trim['probability_budget_spent']:.3f} of the flights)",
+        )
     note = nominal_band_note(summary)
     if note is not None:
         parts.append(note)

@@ -565,6 +565,19 @@ def within_accuracy_band(
     non-finite apse (a lost flight, an escape) is outside.
     """
     ins, other = insertion_apses(final_altitude, perigee_altitude, apogee_altitude)
+    return apses_within_band(ins, other, target_altitude, accuracy, inclination_error)
+
+
+def apses_within_band(
+    insertion_altitude: ArrayLike,
+    other_altitude: ArrayLike,
+    target_altitude: float,
+    accuracy: Mapping[str, float],
+    inclination_error: ArrayLike | None = None,
+) -> np.ndarray:
+    """:func:`within_accuracy_band` of an orbit given by its insertion and other apse (m)."""
+    ins = np.asarray(insertion_altitude, dtype=float)
+    other = np.asarray(other_altitude, dtype=float)
     with np.errstate(invalid="ignore"):
         ok = (np.abs(ins - target_altitude) <= accuracy["insertion_apse"]) & (
             np.abs(other - target_altitude) <= accuracy["other_apse"]

@@ -13,6 +13,10 @@ component's inputs except the dispersion inputs, which take the mode's row of
   (:func:`~slv_mdao.trajectory.orbit.injection_orbit`);
 * the insertion apse is the apse nearer the injection altitude, the other apse the other
   one (:func:`~slv_mdao.trajectory.guidance.insertion_apses`);
+* with option ``trim`` (a case with ``[trim]``), the apses after the trim stage's burns
+  (:func:`~slv_mdao.trajectory.trim.trim_correction`, with the inputs ``trim_delta_v``,
+  ``trim_aim``, ``trim_perigee_floor`` and the band's half-widths
+  ``accuracy_insertion_apse`` and ``accuracy_other_apse``);
 * a flight that does not end normally (kernel status not 0) or whose orbit is not finite
   returns :data:`FAILED_APSE` above the target for a mode above the band and below it
   for a mode below: the mode's constraint is then violated, never a crash.
@@ -35,7 +39,9 @@ import openmdao.api as om
 
 from slv_mdao.adapter import exclude_from_check_partials
 from slv_mdao.data.dispersions import DISPERSIONS
+from slv_mdao.data.guidance import ACCURACY_DEFAULTS
 from slv_mdao.data.reliability import MODES_BY_NAME
+from slv_mdao.data.trim import TRIM_DEFAULTS
 from slv_mdao.population import declare_n_designs, design_shape
 from slv_mdao.trajectory.guidance import insertion_apses
 from slv_mdao.trajectory.kernel import simulate_batch
@@ -46,6 +52,7 @@ from slv_mdao.trajectory.trajectory_comp import (
     declare_flight_options,
     flight_input_shapes,
 )
+from slv_mdao.trajectory.trim import trim_correction
 
 #: Distance (m) from the target altitude of the apse a failed shifted flight returns.
 FAILED_APSE = 1.0e7
@@ -87,6 +94,9 @@ class ShiftedFlightsComp(om.ExplicitComponent):
         self.options.declare(
             "modes", types=tuple, desc="failure modes flown (slv_mdao.data.reliability)"
         )
+        self.options.declare(
+            "trim", default=False, types=bool, desc="the vehicle has a trim stage ([trim])"
+        )
 
     def setup(self) -> None:
         """The trajectory's inputs, the points and the target; one apse per mode."""
@@ -105,6 +115,34 @@ class ShiftedFlightsComp(om.ExplicitComponent):
             desc="dispersion inputs at each failure mode's shifted point (modes x inputs)",
         )
         self.add_input("target_altitude", val=600e3, units="m", desc="altitude of the target orbit")
+        if opt["trim"]:
+            trim_inputs = {
+                "trim_delta_v": (
+                    TRIM_DEFAULTS["delta_v"],
+                    "m/s",
+                    "velocity budget of the trim stage",
+                ),
+                "trim_aim": (TRIM_DEFAULTS["aim"], None, "fraction of the band the trim aims at"),
+                "trim_perigee_floor": (
+                    TRIM_DEFAULTS["perigee_floor"],
+                    "m",
+                    "lowest perigee altitude of an orbit the trim corrects",
+                ),
+                "accuracy_insertion_apse": (
+                    ACCURACY_DEFAULTS["insertion_apse"],
+                    "m",
+                    "half-width of the accuracy band at the insertion apse",
+                ),
+                "accuracy_other_apse": (
+                    ACCURACY_DEFAULTS["other_apse"],
+                    "m",
+                    "half-width of the accuracy band at the other apse",
+                ),
+            }
+            for name, (val, units, desc) in trim_inputs.items():
+                # the budget is the design's (TrimStageComp reads the same input)
+                shape = scalar if name == "trim_delta_v" else (1,)
+                self.add_input(name, val=np.full(shape, val), units=units, desc=desc)
         self.failure_modes = tuple(MODES_BY_NAME[m] for m in opt["modes"])
         for mode in self.failure_modes:
             self.add_output(
@@ -145,6 +183,21 @@ class ShiftedFlightsComp(om.ExplicitComponent):
             )
         target = float(np.ravel(inputs["target_altitude"])[0])
         failed = (res["status"] != 0.0) | ~np.isfinite(ins) | ~np.isfinite(other)
+        if opt["trim"]:
+            budget = np.repeat(np.ravel(inputs["trim_delta_v"]), k)
+            trimmed = trim_correction(
+                ins,
+                other,
+                target,
+                {
+                    "insertion_apse": float(np.ravel(inputs["accuracy_insertion_apse"])[0]),
+                    "other_apse": float(np.ravel(inputs["accuracy_other_apse"])[0]),
+                },
+                np.where(failed, 0.0, budget),
+                float(np.ravel(inputs["trim_aim"])[0]),
+                float(np.ravel(inputs["trim_perigee_floor"])[0]),
+            )
+            ins, other = trimmed["insertion_altitude"], trimmed["other_altitude"]
         for j, mode in enumerate(self.failure_modes):
             apse = (ins if mode.apse == "insertion" else other)[j::k]
             apse = np.where(failed[j::k], target + mode.side * FAILED_APSE, apse)

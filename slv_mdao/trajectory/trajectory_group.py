@@ -93,6 +93,12 @@ class TrajectoryGroup(om.Group):
             desc="failure modes whose shifted-point flights to add (reliability-based design)",
         )
         self.options.declare(
+            "trim",
+            default=False,
+            types=bool,
+            desc="the vehicle has a trim stage: the shifted flights are trimmed",
+        )
+        self.options.declare(
             "fd_form",
             default="central",
             values=["forward", "central"],
@@ -119,6 +125,7 @@ class TrajectoryGroup(om.Group):
                 ShiftedFlightsComp(
                     **{k: opt[k] for k in FLIGHT_OPTIONS},
                     modes=opt["shifted_modes"],
+                    trim=opt["trim"],
                     n_designs=n,
                 ),
                 promotes=["*"],

@@ -49,3 +49,21 @@ def test_a_nominal_design_outside_its_own_band_is_said_plainly():
         "600 km +- 20 km (insertion apse), +- 50 km (other apse)"
     )
     assert format_dispersions(_summary(False)).endswith(note)
+
+
+def test_a_trim_stage_is_named_right_after_the_band_it_was_judged_with():
+    summary = {
+        **_summary(True),
+        "trim": {
+            "delta_v": 60.0,
+            "delta_v_used_percentiles_m_s": {"50": 24.11, "90": 60.0, "99": 60.0, "100": 60.0},
+            "probability_budget_spent": 0.282,
+        },
+    }
+    parts = format_dispersions(summary).split("; ")
+    assert parts[0].endswith("P(within the accuracy band) = 0.5740 (95 %: 0.5520-0.5950)")
+    assert parts[1] == (
+        "after the trim stage's burns (budget 60 m/s, median used 24.1 m/s, all of it in "
+        "0.282 of the flights)"
+    )
+    assert "trim" not in format_dispersions(_summary(True))

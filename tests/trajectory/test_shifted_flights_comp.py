@@ -138,3 +138,41 @@ def test_the_group_differentiates_the_shifted_flights(guided):
             prob.run_model()
             central = (vals[1] - vals[0]) / (2 * h)  # model units, as compute_totals
             assert float(totals[of, wrt][0, 0]) == pytest.approx(central, rel=2e-3, abs=1e-6)
+
+
+#: points far enough out for the certified design's guided flight to leave the band (its
+#: other apse 200-400 km low), so that the trim stage has work to do
+TRIM_POINTS = {
+    "insertion_apse_low": {"stage2_burn_time": -2.0, "stage1_thrust": -2.0},
+    "other_apse_low": {"stage2_burn_time": -3.0, "stage1_thrust": -3.0},
+}
+
+
+def test_with_a_trim_stage_each_shifted_flight_is_the_trimmed_dispersed_flight(guided, tmp_path):
+    """A case with ``[trim]``: each mode's apse is the dispersed flight's after the trim's
+    burns (the dispersion analysis's own columns, the same inputs); with no budget, the
+    untrimmed apse of the same vehicle."""
+    case, design = guided
+    path = tmp_path / "trim.toml"
+    path.write_text(case.to_toml() + "\n[trim]\ndelta_v = 40.0\ndry_mass = 0.0\n")
+    trim_case = load_case(path)
+    prob = problem_at(trim_case.with_reliability(0.997, TRIM_POINTS), design)
+    sampler = FlightSampler(problem_at(trim_case, design), trim_case)
+    moved = 0
+    modes = [m for m in FAILURE_MODES if m.name in TRIM_POINTS]
+    for mode, row in zip(modes, shifted_values(TRIM_POINTS, case.dispersions), strict=True):
+        flown = sampler.fly(row)
+        raw_ins, raw_other = insertion_apses(
+            flown["final_altitude"], flown["perigee_altitude"], flown["apogee_altitude"]
+        )
+        key = "trimmed_insertion_altitude" if mode.apse == "insertion" else "trimmed_other_altitude"
+        assert float(prob.get_val(mode.quantity)[0]) == pytest.approx(flown[key], rel=1e-12)
+        raw = float(raw_ins if mode.apse == "insertion" else raw_other)
+        moved += abs(flown[key] - raw) > 1e3
+    assert moved >= 1  # the trim changed the other apse of the low point
+    path.write_text(case.to_toml() + "\n[trim]\ndelta_v = 0.0\ndry_mass = 0.0\n")
+    idle = load_case(path)  # a trim stage of no mass and no budget: the plain vehicle
+    prob = problem_at(idle.with_reliability(0.997, TRIM_POINTS), design)
+    plain = problem_at(case.with_reliability(0.997, TRIM_POINTS), design)
+    for mode in modes:
+        assert prob.get_val(mode.quantity)[0] == plain.get_val(mode.quantity)[0]
