@@ -149,7 +149,9 @@ def plot_perigee_apogee(samples: Mapping[str, np.ndarray], summary: Mapping) -> 
 
     The band is where the insertion apse is within its half-width of the target and the
     other apse within its own: two rectangles (the perigee or the apogee the insertion apse)
-    below the diagonal ``perigee <= apogee``. The samples inside it are green.
+    below the diagonal ``perigee <= apogee``. The samples inside it are green. With a trim
+    stage the points are the injection orbits and their colour says whether the trim's
+    burns brought them into the band.
     """
     fig = Figure(figsize=(6.4, 5.4), layout="constrained")
     ax = fig.add_subplot()
@@ -157,8 +159,10 @@ def plot_perigee_apogee(samples: Mapping[str, np.ndarray], summary: Mapping) -> 
     ra = samples["apogee_altitude"] * 1e-3
     band_m = summary["accuracy_band"]
     ok = band_hits(samples, band_m, band_m["target_altitude_m"])
-    ax.scatter(ra[~ok], rp[~ok], s=4, color="tab:red", alpha=0.5, label="outside the band")
-    ax.scatter(ra[ok], rp[ok], s=4, color="tab:green", alpha=0.8, label="within the band")
+    trim = summary.get("trim")
+    after = f" after the {trim['delta_v']:g} m/s trim" if trim else ""
+    ax.scatter(ra[~ok], rp[~ok], s=4, color="tab:red", alpha=0.5, label=f"outside the band{after}")
+    ax.scatter(ra[ok], rp[ok], s=4, color="tab:green", alpha=0.8, label=f"within the band{after}")
     band = _band(summary)
     if band is not None:
         from matplotlib.patches import Rectangle
