@@ -364,13 +364,14 @@ def _create_lock(path: Path, info: str) -> bool:
     flags = os.O_CREAT | os.O_EXCL | os.O_WRONLY | getattr(os, "O_NOFOLLOW", 0)
     try:
         with os.fdopen(os.open(fresh, flags, 0o644), "w") as fh:
-            fh.write(info)
-        os.link(fresh, path, follow_symlinks=False)
-        return True
-    except FileExistsError:
-        return False
-    except OSError:  # no hard links here
-        pass
+            fh.write(info)  # a full disk or a folder it may not write: OSError, raised
+        try:
+            os.link(fresh, path, follow_symlinks=False)
+            return True
+        except FileExistsError:
+            return False
+        except OSError:  # no hard links on this file system
+            pass
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(fresh)
