@@ -8,7 +8,7 @@ fields at their defaults, :mod:`slv_mdao.data.trim`), runs the case's own search
 per budget: motors, gross mass, the trim stage's mass, P(within the band) with its 95 %
 Wilson interval, P(safe orbit) and the budget the flights used.
 
-Usage: ``python docs/tools/trim_numbers.py [--budgets 0,60,150] [--out DIR]`` (about 2-8
+Usage: ``python docs/tools/trim_numbers.py [--budgets 0,60,150] [--out DIR]`` (about 2-4
 minutes a budget on two cores).
 """
 
