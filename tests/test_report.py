@@ -121,3 +121,19 @@ def test_openmdao_report_plugin(paper_case, tmp_path, monkeypatch):
     other.setup()
     other.run_driver()
     assert not (other.get_reports_dir() / REPORT_FILE).exists()
+
+
+def test_the_third_stage_table_lists_the_trim_stage_it_carries():
+    from types import SimpleNamespace
+
+    from slv_mdao.post import report
+    from slv_mdao.post.report import TABLE7_ROWS
+
+    run = SimpleNamespace(case=SimpleNamespace(paper_reference={}))
+    res = {"stage3": {key: 1.0 for _, _, key, _, _ in TABLE7_ROWS}}
+    plain = "\n".join(report._stage3_table(run, res))
+    res["trim"] = {"module_mass_kg": 21.06, "propellant_mass_kg": 6.06, "delta_v_m_s": 60.0}
+    text = "\n".join(report._stage3_table(run, res))
+    assert "trim" not in plain
+    assert "| trim stage mass, with its propellant | kg | 21.06 |" in text
+    assert "| trim velocity budget | m/s | 60 |" in text

@@ -41,6 +41,14 @@ from slv_mdao.post.history import EvaluatedCase, RunHistory, load_run, model_at
 #: The paper's Table 6 (optimum values of the variables): the comparison column of the
 #: continuous variables when the case has a ``[paper_reference]``.
 
+#: Rows of the trim stage the third stage carries (a case with ``[trim]``): label, unit,
+#: key of ``results_of(...)['trim']``.
+TRIM_ROWS = (
+    ("trim stage mass, with its propellant", "kg", "module_mass_kg"),
+    ("trim propellant mass", "kg", "propellant_mass_kg"),
+    ("trim velocity budget", "m/s", "delta_v_m_s"),
+)
+
 #: Table 7 rows: label, unit, key of ``results_of(...)['stage3']``, scale, paper key.
 TABLE7_ROWS = (
     ("third-stage mass", "kg", "total_mass_kg", 1.0, "stage3_total_mass"),
@@ -332,6 +340,9 @@ def _stage3_table(run: RunHistory, res: dict[str, Any]) -> list[str]:
                 pval = pval * 1e-3
             row += [_fmt(pval), _diff(val, pval)]
         rows.append(row)
+    trim = res.get("trim")  # a case with [trim]: the stage it carries
+    for label, unit, key in TRIM_ROWS if trim else ():
+        rows.append([label, unit, _fmt(trim[key])] + (["", ""] if paper else []))
     return _table(header, rows)
 
 
