@@ -12,7 +12,7 @@ The nominal flight must still meet the case's own orbit constraints without the 
 its budget is a reserve for the dispersions (what ``slv-mdao dispersions`` flies), as the
 small launchers' liquid upper stages carry theirs (Pegasus XL's optional HAPS: Pegasus
 User's Guide, Orbital Sciences, Release 7.0 (2010); Vega's AVUM: Vega User's Manual,
-Arianespace, Issue 4 (2014)).
+Arianespace, 4th issue, 2014).
 
 Defaults, and what they rest on:
 
