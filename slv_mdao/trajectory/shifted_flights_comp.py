@@ -39,9 +39,9 @@ import openmdao.api as om
 
 from slv_mdao.adapter import exclude_from_check_partials
 from slv_mdao.data.dispersions import DISPERSIONS
-from slv_mdao.data.guidance import ACCURACY_DEFAULTS
+from slv_mdao.data.guidance import ACCURACY_FIELDS
 from slv_mdao.data.reliability import MODES_BY_NAME
-from slv_mdao.data.trim import TRIM_DEFAULTS
+from slv_mdao.data.trim import TRIM_FIELDS
 from slv_mdao.population import declare_n_designs, design_shape
 from slv_mdao.trajectory.guidance import insertion_apses
 from slv_mdao.trajectory.kernel import simulate_batch
@@ -116,33 +116,20 @@ class ShiftedFlightsComp(om.ExplicitComponent):
         )
         self.add_input("target_altitude", val=600e3, units="m", desc="altitude of the target orbit")
         if opt["trim"]:
+            # defaults, units and descriptions from the [trim] and [mission.accuracy] tables
             trim_inputs = {
-                "trim_delta_v": (
-                    TRIM_DEFAULTS["delta_v"],
-                    "m/s",
-                    "velocity budget of the trim stage",
-                ),
-                "trim_aim": (TRIM_DEFAULTS["aim"], None, "fraction of the band the trim aims at"),
-                "trim_perigee_floor": (
-                    TRIM_DEFAULTS["perigee_floor"],
-                    "m",
-                    "lowest perigee altitude of an orbit the trim corrects",
-                ),
-                "accuracy_insertion_apse": (
-                    ACCURACY_DEFAULTS["insertion_apse"],
-                    "m",
-                    "half-width of the accuracy band at the insertion apse",
-                ),
-                "accuracy_other_apse": (
-                    ACCURACY_DEFAULTS["other_apse"],
-                    "m",
-                    "half-width of the accuracy band at the other apse",
-                ),
+                f"trim_{key}": TRIM_FIELDS[key] for key in ("delta_v", "aim", "perigee_floor")
             }
-            for name, (val, units, desc) in trim_inputs.items():
+            trim_inputs.update(
+                {
+                    f"accuracy_{key}": ACCURACY_FIELDS[key]
+                    for key in ("insertion_apse", "other_apse")
+                }
+            )
+            for name, (val, rng) in trim_inputs.items():
                 # the budget is the design's (TrimStageComp reads the same input)
                 shape = scalar if name == "trim_delta_v" else (1,)
-                self.add_input(name, val=np.full(shape, val), units=units, desc=desc)
+                self.add_input(name, val=np.full(shape, val), units=rng.units, desc=rng.reason)
         self.failure_modes = tuple(MODES_BY_NAME[m] for m in opt["modes"])
         for mode in self.failure_modes:
             self.add_output(
