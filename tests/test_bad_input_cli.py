@@ -279,6 +279,37 @@ def test_reliability_is_not_a_front_nor_a_resume(refused, paper_case_path, tmp_p
     assert not out.exists()
 
 
+@pytest.mark.parametrize("value", ["1.0", "0.2"])
+def test_enumerate_reliability_out_of_range(refused, paper_case_path, tmp_path, value):
+    out = tmp_path / "rel"
+    refused(
+        ["enumerate", paper_case_path, "--reliability", value, "--out", out, *QUICK],
+        f"'--reliability' = {float(value)}",
+        "strictly between 0.5 and 1",
+        absent=(out,),
+    )
+
+
+def test_enumerate_reliability_is_not_a_resume(refused, paper_case_path, tmp_path):
+    refused(
+        ["enumerate", "--resume", tmp_path, "--reliability", "0.9", "--quiet"],
+        "'--reliability' = 0.9",
+        "not with --resume",
+    )
+    refused(["enumerate", "--reliability", "0.9", "--quiet"], "'case'", "a case file")
+
+
+def test_enumerate_reliability_of_a_three_d_case(refused, tmp_path):
+    case = CASES_DIR / "alcantara_600km_equatorial.toml"
+    out = tmp_path / "rel"
+    refused(
+        ["enumerate", case, "--reliability", "0.9", "--out", out, *QUICK],
+        "'--reliability'",
+        "2-D flight",
+        absent=(out,),
+    )
+
+
 def test_reliability_of_a_three_d_case(refused, tmp_path):
     case = CASES_DIR / "alcantara_600km_equatorial.toml"
     out = tmp_path / "rel"

@@ -1,6 +1,7 @@
 """The certificate: admissible pairs and per-pair optimization."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -155,3 +156,42 @@ def test_a_start_a_rounding_error_outside_its_bounds_is_clipped(tmp_path, monkey
     monkeypatch.setattr(certificate, "_starts", outside)
     entry = optimize_pair(case, (12, 22), str(tmp_path), seed=1, n_starts=1, maxiter=1, ga_budget=0)
     assert entry["motors"] == [12, 22] and entry["starts"] == 1
+
+
+def test_enumerate_reliability_runs_the_cycles_by_certificate(tmp_path, monkeypatch, capsys):
+    """``enumerate --reliability P``: the SORA cycles with enumerate's own settings."""
+    from slv_mdao.cli.main import main
+    from slv_mdao.optimization import certificate, reliability
+
+    seen = {}
+
+    def fake_enumerate(case, **kwargs):
+        seen["enumerate"] = kwargs
+        return {"best": None, "complete": True, "kind": "screening"}
+
+    def fake_reliable(case, probability, out, *, search, **kwargs):
+        seen.update(probability=probability, out=out, kwargs=kwargs)
+        seen["outcome"] = search(case, out / "cycle-0", kwargs["overwrite"])
+        return {
+            "probability": probability,
+            "cycles": [{"run_dir": "cycle-0"}],
+            "deterministic": None,
+            "robust": None,
+            "accepted": False,
+        }
+
+    monkeypatch.setattr(certificate, "enumerate_pairs", fake_enumerate)
+    monkeypatch.setattr(reliability, "optimize_reliable", fake_reliable)
+    monkeypatch.chdir(tmp_path)
+    argv = ["enumerate", str(CASE), "--reliability", "0.95", "--seed", "3", "--starts", "2"]
+    rc = main([*argv, "--maxiter", "7", "--ga-budget", "0", "--workers", "1", "--quiet"])
+    assert rc == 1  # not accepted
+    assert seen["probability"] == 0.95
+    assert seen["out"] == Path("runs") / f"{CASE.stem}-enumerate-s3-reliability-0.95"
+    assert seen["kwargs"]["overwrite"] is False and seen["kwargs"]["progress"] is False
+    assert seen["enumerate"]["out_dir"] == seen["out"] / "cycle-0"
+    settings = {k: seen["enumerate"][k] for k in ("seed", "n_starts", "maxiter", "ga_budget")}
+    assert settings == {"seed": 3, "n_starts": 2, "maxiter": 7, "ga_budget": 0}
+    assert seen["enumerate"]["workers"] == 1
+    assert seen["outcome"] == {"best": None, "certified": False}
+    assert "NOT accepted" in capsys.readouterr().out

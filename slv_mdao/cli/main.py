@@ -307,15 +307,12 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
 def _optimize_reliable(args: argparse.Namespace) -> int:
     """``optimize --reliability P``: SORA cycles of the search, each verified by samples."""
-    from slv_mdao.data.reliability import PROBABILITY_RANGE
     from slv_mdao.names import RELIABILITY_FILE
     from slv_mdao.optimization.reliability import format_reliability, optimize_reliable
     from slv_mdao.post.report import write_report
     from slv_mdao.storage.folder import default_run_dir
 
-    reason = PROBABILITY_RANGE.problem(args.reliability)
-    if reason:
-        raise InputError("command line", "--reliability", args.reliability, reason)
+    _check_reliability(args.reliability)
     case = _load(args).with_settings(seed=args.seed)
     if args.out is not None:
         out = Path(args.out)
@@ -334,6 +331,71 @@ def _optimize_reliable(args: argparse.Namespace) -> int:
     robust = summary.get("robust")
     if not args.no_report and robust is not None:
         write_report(out / robust["run_dir"], allow_import=args.allow_import)
+    print(format_reliability(summary))
+    print(f"wrote {out / RELIABILITY_FILE}")
+    return 0 if summary["accepted"] else 1
+
+
+def _check_reliability(probability: float) -> None:
+    """``--reliability P``: P within its range, and one process (not under ``mpiexec``)."""
+    from slv_mdao.data.reliability import PROBABILITY_RANGE
+    from slv_mdao.optimization.parallel import size
+
+    reason = PROBABILITY_RANGE.problem(probability)
+    if reason:
+        raise InputError("command line", "--reliability", probability, reason)
+    if size() > 1:
+        raise InputError(
+            "command line",
+            "--reliability",
+            probability,
+            f"runs on one process, not under mpiexec ({size()} ranks); its cycles use "
+            "--workers (enumerate) or the case's search",
+        )
+
+
+def _enumerate_reliable(args: argparse.Namespace) -> int:
+    """``enumerate --reliability P``: SORA cycles of the certificate, each verified."""
+    from slv_mdao.names import CERTIFICATE_FILE, RELIABILITY_FILE
+    from slv_mdao.optimization.certificate import default_certificate_dir
+    from slv_mdao.optimization.reliability import (
+        format_reliability,
+        optimize_reliable,
+        search_by_enumerate,
+    )
+    from slv_mdao.post.certificate_report import write_certificate_report
+    from slv_mdao.storage.json_files import read_folder_json
+
+    _check_reliability(args.reliability)
+    case = _load(args)
+    if args.out is not None:
+        out = Path(args.out)
+    else:
+        base = default_certificate_dir(case, args.seed)
+        out = base.with_name(f"{base.name}-reliability-{args.reliability:g}")
+    search = search_by_enumerate(
+        workers=args.workers,
+        progress=not args.quiet,
+        command=_command_line(args),
+        seed=args.seed,
+        n_starts=args.starts,
+        maxiter=args.maxiter,
+        ga_budget=args.ga_budget,
+    )
+    summary = optimize_reliable(
+        case,
+        args.reliability,
+        out,
+        search=search,
+        progress=not args.quiet,
+        command=_command_line(args),
+        overwrite=args.overwrite,
+    )
+    for row in summary["cycles"]:  # each cycle's certificate, with its figure
+        folder = out / row["run_dir"]
+        cert = read_folder_json(folder / CERTIFICATE_FILE, optional=True)
+        if cert is not None:
+            write_certificate_report(cert, folder)
     print(format_reliability(summary))
     print(f"wrote {out / RELIABILITY_FILE}")
     return 0 if summary["accepted"] else 1
@@ -395,6 +457,19 @@ def cmd_enumerate(args: argparse.Namespace) -> int:
             "was never a cap on evaluations and is renamed --starts (SLSQP starts per pair, "
             "about 3,000 evaluations each)",
         )
+    if args.reliability is not None:
+        if args.resume is not None:
+            raise InputError(
+                "command line",
+                "--reliability",
+                args.reliability,
+                "not with --resume (a reliability-based design starts afresh)",
+            )
+        if args.case is None:
+            raise InputError("command line", "case", None, "a case file is needed")
+        if args.out is not None:
+            check_output_folder(args.out, "--out")
+        return _enumerate_reliable(args)
     if args.resume is not None:
         from slv_mdao.case import load_case
         from slv_mdao.names import CASE_FILE
@@ -755,15 +830,27 @@ def build_parser() -> argparse.ArgumentParser:
         default=ENUMERATE_DEFAULTS["maxiter"],
         help="SLSQP iterations per start",
     )
+    en.add_argument(
+        "--reliability",
+        type=float,
+        metavar="P",
+        help="reliability-based design: SORA cycles of the certificate (every pair at the "
+        "cycle's shifted points), each verified by 2,000 dispersed flights, until the "
+        "vehicle lands in the [mission.accuracy] band with probability P "
+        "(docs/uncertainty.md)",
+    )
     en.add_argument("--budget", type=int, default=None, help=argparse.SUPPRESS)
     en.add_argument("--quiet", action="store_true", help="no progress display")
     _break_lock(en)
     en.set_defaults(func=cmd_enumerate)
 
     di = sub.add_parser(
-        "dispersions", help="Monte Carlo dispersion analysis of a run folder's best design"
+        "dispersions",
+        help="Monte Carlo dispersion analysis of a run folder's (or a certificate's) best design",
     )
-    di.add_argument("run_dir", help="run folder written by optimize")
+    di.add_argument(
+        "run_dir", help="run folder written by optimize, or a certificate folder of enumerate"
+    )
     di.add_argument(
         "--samples", type=int, default=2000, help="number of dispersed flights (default 2000)"
     )

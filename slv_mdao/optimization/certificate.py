@@ -357,6 +357,11 @@ def pair_folder(out_dir: str | Path, motors: tuple[int, int] | list[int]) -> Pat
     return Path(out_dir) / PAIRS_DIR / f"{motors[0]}-{motors[1]}"
 
 
+def default_certificate_dir(case: Case, seed: int) -> Path:
+    """``runs/<case stem>-enumerate-s<seed>``: where ``enumerate`` writes by default."""
+    return Path("runs") / f"{Path(case.source).stem}-enumerate-s{seed}"
+
+
 def enumerate_pairs(
     case: Case,
     out_dir: str | Path | None = None,
@@ -423,8 +428,7 @@ def enumerate_pairs(
     check_enumerate_settings(
         seed=seed, workers=workers, n_starts=n_starts, maxiter=maxiter, ga_budget=ga_budget
     )
-    stem = Path(case.source).stem
-    out = Path(out_dir) if out_dir else Path("runs") / f"{stem}-enumerate-s{seed}"
+    out = Path(out_dir) if out_dir else default_certificate_dir(case, seed)
     if out.exists() and not out.is_dir():
         raise InputError("command line", "--out", str(out), "is a file, not a folder")
     check_objective(case)

@@ -56,6 +56,7 @@ from slv_mdao.model.problem import build_problem
 from slv_mdao.model.results import json_safe, trajectory_inputs
 from slv_mdao.names import (
     CASE_FILE,
+    CERTIFICATE_FILE,
     DISPERSION_SAMPLES_FILE,
     DISPERSIONS_DIR,
     DISPERSIONS_FILE,
@@ -510,23 +511,36 @@ def check_seed(seed: int, flag: str = "--seed") -> int:
 
 
 def read_best_design(run_dir: Path) -> tuple[Case, dict[str, Any]]:
-    """The run folder's own case and the best design of its ``result.json``.
+    """The folder's own case and its best design.
+
+    A run folder of ``slv-mdao optimize`` gives the best design of its ``result.json``; a
+    certificate folder of ``slv-mdao enumerate`` (a ``certificate.json``, no
+    ``result.json``) the best pair's design of its complete certificate.
 
     Raises
     ------
     InputError
-        When the folder holds no ``case.toml`` or ``result.json``, a ``result.json`` that
-        is not the package's (:func:`~slv_mdao.storage.json_files.read_folder_json`),
-        no feasible best design, or a best design that is not one of the case's
+        When the folder holds no ``case.toml`` or neither file, a file that is not the
+        package's (:func:`~slv_mdao.storage.json_files.read_folder_json`), a certificate not
+        complete, no feasible best design, or a best design that is not one of the case's
         (:func:`~slv_mdao.storage.json_files.check_design`: every variable present,
         finite, within the bounds; motors among the candidates).
     """
     case_path = run_dir / CASE_FILE
     result_path = run_dir / RESULT_FILE
+    if not result_path.is_file() and (run_dir / CERTIFICATE_FILE).is_file():
+        result_path = run_dir / CERTIFICATE_FILE
     for path in (case_path, result_path):
         if not path.is_file():
             raise InputError("command line", "run_dir", str(run_dir), f"holds no {path.name}")
     result = read_folder_json(result_path)
+    if result_path.name == CERTIFICATE_FILE and not result["complete"]:
+        raise InputError(
+            str(result_path),
+            "status",
+            result["status"],
+            "the certificate is not complete: finish it with enumerate --resume first",
+        )
     best = result["best"]
     if best is None:
         raise InputError(
@@ -554,7 +568,8 @@ def run_dispersions(
     Parameters
     ----------
     run_dir : str or Path
-        A run folder of ``slv-mdao optimize`` (its ``case.toml`` and ``result.json``).
+        A run folder of ``slv-mdao optimize`` (its ``case.toml`` and ``result.json``), or a
+        certificate folder of ``slv-mdao enumerate`` (its best pair's design).
     samples : int
         Number of samples.
     seed : int

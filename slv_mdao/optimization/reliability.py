@@ -24,15 +24,19 @@ calibrated on the samples (``docs/uncertainty.md``, "Reliability-based design"):
    runs at its limits: its apses are far more sensitive than those of a design with
    authority to spare, and points at the full indices from it can ask for more than any
    vehicle of the catalog holds. The points of cycle ``k`` therefore use the fraction
-   ``level`` of each index, from ``LEVEL_STEP`` up by ``LEVEL_STEP`` a cycle to 1, each
-   from the fit of the last cycle's optimum; a cycle without a feasible design goes half-way
-   back to the last level that had one (and the run stops when that step falls under
-   ``MIN_LEVEL_STEP``). The indices are calibrated (step 3) at the full level only.
+   ``level`` of each index, from ``LEVEL_STEP`` up by a step of ``LEVEL_STEP`` a cycle to 1,
+   each from the fit of the last cycle's optimum; a cycle without a feasible design halves
+   the step and goes back to the last level that had one plus that step, and the step stays
+   halved for the cycles that follow (:func:`next_level`; the run stops when the step falls
+   under ``MIN_LEVEL_STEP``). The indices are calibrated (step 3) at the full level only.
 5. **Optimization** at the points: the case with ``[reliability.points]``, whose model
    flies one more flight per mode
    (:class:`~slv_mdao.trajectory.shifted_flights_comp.ShiftedFlightsComp`) and must
    keep each mode's apse within the band there (B1-B4 of :mod:`slv_mdao.data.constraints`),
-   by the case's own search: run folder ``cycle-<k>``.
+   by the case's own search (``optimize --reliability``, :func:`search_by_optimize`) or by
+   the certificate (``enumerate --reliability``, :func:`search_by_enumerate`: every
+   admissible motor pair optimized from several starts at the same points): folder
+   ``cycle-<k>``.
 6. **Verification** of every cycle's optimum by ``VERIFICATION_SAMPLES`` flights of another
    seed (``VERIFICATION_SEED``), never used to place a point: ``slv-mdao dispersions`` of
    the cycle's folder. The answer is accepted when the lower end of the 95 % Wilson
@@ -48,6 +52,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from statistics import NormalDist
 from typing import Any
@@ -215,11 +220,98 @@ def _cycle_row(
     }
 
 
+#: One cycle's search: ``search(case, folder, overwrite)`` optimizes ``case`` into the
+#: folder and returns ``{"best": None or {"design", "gross_mass_kg", "constraints"},
+#: "certified": bool or None}`` (``constraints``: at least those within 1e-4 of their
+#: bound, as margins ``g``); the folder then holds the case and the best design that
+#: :func:`~slv_mdao.optimization.dispersions.read_best_design` reads.
+CycleSearch = Callable[[Case, Path, bool], dict[str, Any]]
+
+
+def search_by_optimize(
+    *, progress: bool = True, command: str | None = None, **optimize_kwargs: Any
+) -> CycleSearch:
+    """Each cycle by the case's own search (:func:`~slv_mdao.optimization.run.optimize`)."""
+
+    def search(case: Case, folder: Path, overwrite: bool) -> dict[str, Any]:
+        from slv_mdao.optimization.run import optimize
+
+        return optimize(
+            case,
+            out_dir=folder,
+            progress=progress,
+            command=command,
+            overwrite=overwrite,
+            **optimize_kwargs,
+        )
+
+    return search
+
+
+def search_by_enumerate(
+    *,
+    workers: int = 1,
+    progress: bool = True,
+    command: str | None = None,
+    **enumerate_kwargs: Any,
+) -> CycleSearch:
+    """Each cycle by the certificate (:func:`~slv_mdao.optimization.certificate.enumerate_pairs`).
+
+    Every admissible motor pair is optimized at the cycle's points (``seed``, ``n_starts``,
+    ``maxiter``, ``ga_budget`` as ``enumerate``'s); the cycle's optimum is the best pair's
+    design, certified when the certificate ran at its default settings (not a screening).
+    """
+
+    def search(case: Case, folder: Path, overwrite: bool) -> dict[str, Any]:
+        from slv_mdao.optimization.certificate import enumerate_pairs
+
+        cert = enumerate_pairs(
+            case,
+            out_dir=folder,
+            workers=workers,
+            command=command,
+            overwrite=overwrite,
+            progress=progress,
+            **enumerate_kwargs,
+        )
+        best = cert["best"]
+        return {
+            "best": best
+            and {
+                "design": best["design"],
+                "gross_mass_kg": best["gross_mass_kg"],
+                "constraints": best["active_constraints"],
+            },
+            "certified": cert["complete"] and cert["kind"] == "certificate",
+        }
+
+    return search
+
+
+def next_level(
+    level: float, last_level: float, step: float, feasible: bool
+) -> tuple[float, float, float] | None:
+    """The continuation after a cycle at ``level``: ``(level, last_level, step)``, or None.
+
+    A feasible cycle moves up by ``step`` (at most to 1); an infeasible one halves the step
+    and goes back to ``last_level`` (the last level with a feasible design) plus the new
+    step, which stays halved from then on; None (stop) when that step falls under
+    ``MIN_LEVEL_STEP``.
+    """
+    if feasible:
+        return min(1.0, level + step), level, step
+    step = 0.5 * step
+    if step < MIN_LEVEL_STEP:
+        return None
+    return last_level + step, last_level, step
+
+
 def optimize_reliable(
     case: Case,
     probability: float,
     out_dir: str | Path,
     *,
+    search: CycleSearch | None = None,
     max_cycles: int = MAX_CYCLES,
     calibration_samples: int = CALIBRATION_SAMPLES,
     verification_samples: int = VERIFICATION_SAMPLES,
@@ -238,13 +330,17 @@ def optimize_reliable(
     probability : float
         The required probability of landing in the band.
     out_dir : path
-        Output folder: ``cycle-<k>/`` run folders and ``reliability.json``.
+        Output folder: ``cycle-<k>/`` folders and ``reliability.json``.
+    search : CycleSearch or None
+        How each cycle is optimized: :func:`search_by_optimize` (default, with
+        ``progress``, ``command`` and ``optimize_kwargs``) or :func:`search_by_enumerate`.
     max_cycles : int
         Robust cycles after the deterministic one.
     calibration_samples, verification_samples : int
         Samples of each assessment and of each verification.
     progress, command, overwrite
-        As :func:`~slv_mdao.optimization.run.optimize`.
+        As :func:`~slv_mdao.optimization.run.optimize`. With ``overwrite``, the cycle
+        folders of the replaced run beyond this run's last cycle are removed at the end.
     **optimize_kwargs
         Passed to :func:`~slv_mdao.optimization.run.optimize` (``pop_size``, ``seed``, ...).
 
@@ -253,14 +349,16 @@ def optimize_reliable(
     dict
         The content of ``reliability.json``.
     """
-    from slv_mdao.optimization.run import optimize
-
+    if search is None:
+        search = search_by_optimize(progress=progress, command=command, **optimize_kwargs)
+    elif optimize_kwargs:
+        raise TypeError(f"unexpected arguments with a search: {sorted(optimize_kwargs)}")
     if case.reliability.get("points"):
         raise InputError(
             case.source,
             "reliability.points",
             "[reliability.points]",
-            "optimize --reliability places the points itself: remove them from the case",
+            "--reliability places the points itself: remove them from the case",
         )
     if case.site:
         raise InputError(
@@ -289,7 +387,9 @@ def optimize_reliable(
     points: dict[str, dict[str, float]] = {}
     accepted_row: dict[str, Any] | None = None
     fits: dict[str, dict[str, Any]] | None = None
-    level, last_level = 0.0, 0.0  # the continuation: the fraction of beta the points use
+    # the continuation: the fraction of beta the points use, the last with a feasible
+    # design, and the step between two cycles
+    level, last_level, step = 0.0, 0.0, LEVEL_STEP
     for k in range(max_cycles + 1):
         folder = out / RELIABILITY_CYCLE_DIR.format(k=k)
         if k > 0:
@@ -299,14 +399,7 @@ def optimize_reliable(
         if progress:
             what = "deterministic" if k == 0 else f"beta {_fmt(used)}"
             print(f"reliability: cycle {k} ({what})", flush=True)
-        result = optimize(
-            run_case,
-            out_dir=folder,
-            progress=progress,
-            command=command,
-            overwrite=overwrite,
-            **optimize_kwargs,
-        )
+        result = search(run_case, folder, overwrite)
         if result.get("best") is None:
             cycles.append(
                 {
@@ -319,10 +412,11 @@ def optimize_reliable(
                     "verification": None,
                 }
             )
-            if k == 0 or level - last_level < MIN_LEVEL_STEP:
+            after = None if k == 0 else next_level(level, last_level, step, False)
+            if after is None:
                 break
-            # no design holds the band at these points: half-way back to the last that did
-            level = 0.5 * (last_level + level)
+            # no design holds the band at these points: back towards the last that did
+            level, last_level, step = after
             continue
         verification = run_dispersions(
             folder, verification_samples, VERIFICATION_SEED, overwrite=overwrite
@@ -358,7 +452,7 @@ def optimize_reliable(
             break
         if level >= 1.0:  # at the full indices: calibrate them on the samples
             betas = update_betas(betas, counts, calibration_samples, probability)
-        last_level, level = level, min(1.0, level + LEVEL_STEP)
+        level, last_level, step = next_level(level, last_level, step, True)
     summary["deterministic"] = cycles[0]
     feasible = [c for c in cycles[1:] if c.get("verification") is not None]
     final = accepted_row or (feasible[-1] if feasible else None)
@@ -370,7 +464,39 @@ def optimize_reliable(
     summary["case_file"] = f"{final['run_dir']}/{CASE_FILE}" if final else None
     summary = json_safe(summary)
     write_json_atomic(out / RELIABILITY_FILE, summary)
+    if overwrite:
+        remove_stale_cycles(out, len(cycles))
     return summary
+
+
+def remove_stale_cycles(out: Path, n_cycles: int) -> list[str]:
+    """Remove the ``cycle-<k>`` folders, ``k >= n_cycles``, a replaced run left in ``out``.
+
+    Only folders named as a cycle and not in use (no live lock) are removed; their names
+    are returned. A folder in use is left, and named on standard error.
+    """
+    import re
+    import sys
+
+    from slv_mdao import safe_files
+    from slv_mdao.storage.folder import lock_owner
+
+    pattern = re.compile(
+        "^" + re.escape(RELIABILITY_CYCLE_DIR).replace(re.escape("{k}"), "([0-9]+)") + "$"
+    )
+    removed = []
+    for entry in sorted(out.iterdir()):
+        m = pattern.match(entry.name)
+        if not m or int(m.group(1)) < n_cycles:
+            continue
+        if entry.is_symlink() or not entry.is_dir():
+            continue
+        if lock_owner(entry) is not None:
+            print(f"reliability: {entry} is in use; left as it is", file=sys.stderr)
+            continue
+        safe_files.remove(out, entry)
+        removed.append(entry.name)
+    return removed
 
 
 def _fmt(betas: dict[str, float]) -> str:

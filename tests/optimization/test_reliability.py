@@ -12,6 +12,7 @@ import pytest
 from slv_mdao.case import load_case
 from slv_mdao.data.dispersions import DISPERSIONS, default_sigmas
 from slv_mdao.data.reliability import FAILURE_MODES, VERIFICATION_SEED
+from slv_mdao.errors import InputError
 from slv_mdao.names import RELIABILITY_FILE
 from slv_mdao.optimization.dispersions import wilson_interval
 from slv_mdao.optimization.reliability import (
@@ -136,3 +137,99 @@ def test_the_verdict_follows_the_last_verification(small_run):
     text = format_reliability(summary)
     assert ("NOT accepted" in text) != summary["accepted"]
     assert "deterministic (cycle-0)" in text
+
+
+def test_the_continuation_step_stays_halved_after_an_infeasible_cycle():
+    from slv_mdao.data.reliability import LEVEL_STEP, MIN_LEVEL_STEP
+    from slv_mdao.optimization.reliability import next_level
+
+    level, last, step = LEVEL_STEP, 0.0, LEVEL_STEP
+    level, last, step = next_level(level, last, step, True)  # up by a step
+    assert (level, last, step) == pytest.approx((2 * LEVEL_STEP, LEVEL_STEP, LEVEL_STEP))
+    level, last, step = next_level(level, last, step, False)  # half-way back
+    assert (level, last, step) == pytest.approx((1.5 * LEVEL_STEP, LEVEL_STEP, LEVEL_STEP / 2))
+    level, last, step = next_level(level, last, step, True)  # on by the halved step
+    assert (level, last, step) == pytest.approx((2 * LEVEL_STEP, 1.5 * LEVEL_STEP, LEVEL_STEP / 2))
+    assert next_level(0.99, 0.9, 0.2, True)[0] == 1.0  # never past the full indices
+    while step >= MIN_LEVEL_STEP:  # infeasible over and over: it ends
+        after = next_level(level, last, step, False)
+        if after is None:
+            break
+        level, last, step = after
+        assert last < level <= last + step + 1e-15
+    assert after is None and step / 2 < MIN_LEVEL_STEP
+
+
+def test_overwrite_removes_only_the_replaced_runs_idle_cycle_folders(tmp_path):
+    import os
+
+    from slv_mdao.names import LOCK_FILE
+    from slv_mdao.optimization.reliability import remove_stale_cycles
+    from slv_mdao.storage.folder import lock_record
+
+    out = tmp_path / "rel"
+    for name in ("cycle-0", "cycle-1", "cycle-2", "cycle-3", "cycle-10", "cycles", "notes"):
+        (out / name).mkdir(parents=True)
+        (out / name / "result.json").write_text("{}")
+    (out / "cycle-4").write_text("a file, not a cycle folder")
+    os.symlink(out / "cycle-0", out / "cycle-5")
+    (out / "cycle-3" / LOCK_FILE).write_text(json.dumps(lock_record()))  # live: this process
+    removed = remove_stale_cycles(out, 2)
+    assert sorted(removed) == ["cycle-10", "cycle-2"]
+    left = sorted(p.name for p in out.iterdir())
+    assert left == ["cycle-0", "cycle-1", "cycle-3", "cycle-4", "cycle-5", "cycles", "notes"]
+    assert (out / "cycle-0" / "result.json").exists()  # the link's target untouched
+
+
+@pytest.mark.slow
+def test_enumerate_reliability_cycles_certificates(tmp_path):
+    """``enumerate --reliability``: each cycle is a certificate whose best pair is verified."""
+    from slv_mdao.names import CERTIFICATE_FILE
+    from slv_mdao.optimization.dispersions import read_best_design
+    from slv_mdao.optimization.reliability import search_by_enumerate
+    from slv_mdao.storage.json_files import read_folder_json
+
+    text = (CASES / "paper_guided_600km.toml").read_text()
+    text = text.replace("stage1_candidates = [11, 12, 13, 14]", "stage1_candidates = [12]")
+    text = text.replace(
+        "stage2_candidates = [21, 22, 23, 24, 25, 26, 27]", "stage2_candidates = [21, 23]"
+    ).replace("stage2_motor = 22\n", "stage2_motor = 23\n", 1)
+    f = tmp_path / "one.toml"
+    f.write_text(text)
+    out = tmp_path / "rel"
+    search = search_by_enumerate(
+        workers=1, progress=False, seed=1, n_starts=1, maxiter=30, ga_budget=0
+    )
+    summary = optimize_reliable(
+        load_case(f),
+        0.9,
+        out,
+        search=search,
+        max_cycles=1,
+        calibration_samples=200,
+        verification_samples=200,
+        progress=False,
+    )
+    assert [c["run_dir"] for c in summary["cycles"]] == ["cycle-0", "cycle-1"]
+    for row in summary["cycles"]:
+        folder = out / row["run_dir"]
+        cert = read_folder_json(folder / CERTIFICATE_FILE)
+        assert [p["motors"] for p in cert["pairs"]] == [[12, 23]]
+        assert cert["skipped"][0]["motors"] == [12, 21]  # proven infeasible, every cycle
+        assert row["motors"] == cert["best"]["motors"]
+        assert row["gross_mass_kg"] == cert["best"]["gross_mass_kg"]
+        assert row["certified"] is False  # one start, no GA: a screening
+        _, design = read_best_design(folder)  # what the verification dispersed
+        assert design == cert["best"]["design"]
+        disp = json.loads((folder / "dispersions.json").read_text())
+        assert disp["samples"] == 200 and disp["seed"] == VERIFICATION_SEED
+    robust = load_case(out / "cycle-1" / "case.toml")
+    assert robust.reliability["points"] == summary["cycles"][1]["points"]
+    assert any(a.startswith("b") for a in summary["cycles"][1]["active_constraints"])
+    # a certificate not complete is not dispersed
+    cert_path = out / "cycle-1" / CERTIFICATE_FILE
+    cert = json.loads(cert_path.read_text())
+    cert.update(complete=False, status="interrupted")
+    cert_path.write_text(json.dumps(cert))
+    with pytest.raises(InputError, match="not complete"):
+        read_best_design(out / "cycle-1")
