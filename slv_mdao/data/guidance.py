@@ -45,9 +45,9 @@ GUIDANCE_FIELDS: dict[str, tuple[float, Range]] = {
             0.0,
             20.0,
             "deg",
-            "largest |angle of attack| of the stage-2 steering (also held within "
-            "kick_normal_load at burnout, where the normal load factor of this class of "
-            "vehicle is about 12 sin(alpha))",
+            "largest |angle of attack| of the stage-2 steering (also held, at each "
+            "instant, within kick_normal_load; at burnout the normal load factor of this "
+            "class of vehicle is about 12 sin(alpha))",
             lo_open=True,
         ),
     ),

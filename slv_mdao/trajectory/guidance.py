@@ -15,14 +15,17 @@ estimate them; an upper bound on what real guidance achieves).
 Three laws, each re-solved in flight from the current state:
 
 1. **Stage-2 apogee targeting** (predictor-corrector on the angle of attack). During the
-   stage-2 burn the angle of attack is a constant ``alpha_2`` over the rest of the burn,
-   re-solved every ``update_steps`` RK4 steps so that the two-body apoapsis of the
-   predicted burnout state is the target radius ``r_T``:
+   stage-2 burn the commanded angle of attack is a constant ``alpha_2`` over the rest of
+   the burn, re-solved every ``update_steps`` RK4 steps so that the two-body apoapsis of
+   the predicted burnout state is the target radius ``r_T``:
 
-   .. math::  r_a(\alpha_2) = a (1 + e) = r_T, \quad |\alpha_2| \le \alpha_{2,max},
+   .. math::  r_a(\alpha_2) = a (1 + e) = r_T, \qquad
+              \alpha(t) = \operatorname{clip}(\alpha_2, \pm\alpha_{2,max}(t)),
 
-   ``alpha_2,max`` the smaller of ``stage2_alpha_limit`` and the attitude whose thrust
-   normal to the velocity is ``kick_normal_load`` at the predicted burnout mass,
+   ``alpha_2,max(t)`` the smaller of ``stage2_alpha_limit`` and the attitude whose thrust
+   normal to the velocity is ``kick_normal_load`` at the mass of that instant
+   (:func:`stage2_alpha`; the mass falls through the burn, so the early burn steers
+   harder than the burnout mass would allow, for the same load),
 
    the burnout state predicted by integrating the rest of the burn in vacuum with the
    flown thrust and mass flow (:func:`predict_burn`, the kernel's equations of motion
@@ -234,6 +237,9 @@ def predict_burn(
                 xs[j] = x[j] + c * dt * k[s - 1, j] if s > 0 else x[j]
             if law == 0:
                 alpha = p0
+            elif law == 2:
+                lim = min(p1, alpha_limit(thrust, xs[3], ny_max))
+                alpha = min(max(p0, -lim), lim)
             else:
                 sn = (tau + c * dt) / t_go
                 alpha = kick_alpha(xs[0], xs[1], xs[2], xs[3], thrust, sn, p0, p1, p2, ny_max)
@@ -257,34 +263,52 @@ def solve_stage2_alpha(
     alpha0: float,
     r_target: float,
     alpha_max: float,
+    ny_max: float,
 ) -> float:
-    """Angle of attack (rad) for the rest of the stage-2 burn: apoapsis at ``r_target``.
+    """Commanded angle of attack (rad) for the rest of the stage-2 burn: apoapsis at ``r_T``.
 
-    Newton's method on ``r_a(alpha) - r_T`` from ``alpha0`` with a central-difference
-    slope, clipped to ``[-alpha_max, alpha_max]``; a non-finite prediction keeps
-    ``alpha0``.
+    The flown attitude is the command clipped at each instant to the smaller of
+    ``alpha_max`` and the normal-load limit :func:`alpha_limit` (``ny_max``) of the mass at
+    that instant (:func:`stage2_alpha`). Newton's method on ``r_a(alpha) - r_T`` from
+    ``alpha0`` with a central-difference slope, the command within the limit of the
+    current mass (the widest of the rest of the burn, as the mass only falls); a
+    non-finite prediction keeps ``alpha0``.
     """
-    alpha = min(max(alpha0, -alpha_max), alpha_max)
+    # the mass only falls, so the limit now is the widest of the rest of the burn: a
+    # command beyond it flies as it does
+    top = min(alpha_max, alpha_limit(thrust, m, ny_max))
+    alpha = min(max(alpha0, -top), top)
     h = 1e-4
     for _ in range(NEWTON_ITERATIONS):
-        vf, gf, rf = predict_burn(v, gam, r, m, thrust, mdot, n, dt, 0, alpha, 0.0, 0.0, 1.0, 0.0)
+        vf, gf, rf = predict_burn(
+            v, gam, r, m, thrust, mdot, n, dt, 2, alpha, alpha_max, 0.0, 1.0, ny_max
+        )
         f = apoapsis_radius(rf, vf, gf) - r_target
         vp, gp, rp = predict_burn(
-            v, gam, r, m, thrust, mdot, n, dt, 0, alpha + h, 0.0, 0.0, 1.0, 0.0
+            v, gam, r, m, thrust, mdot, n, dt, 2, alpha + h, alpha_max, 0.0, 1.0, ny_max
         )
         vm, gm, rm = predict_burn(
-            v, gam, r, m, thrust, mdot, n, dt, 0, alpha - h, 0.0, 0.0, 1.0, 0.0
+            v, gam, r, m, thrust, mdot, n, dt, 2, alpha - h, alpha_max, 0.0, 1.0, ny_max
         )
         slope = (apoapsis_radius(rp, vp, gp) - apoapsis_radius(rm, vm, gm)) / (2.0 * h)
-        if not (np.isfinite(f) and np.isfinite(slope)) or slope == 0.0:
-            return min(max(alpha0, -alpha_max), alpha_max)
+        if not (np.isfinite(f) and np.isfinite(slope)):
+            return min(max(alpha0, -top), top)
+        if slope == 0.0:  # the command at the load limit over the whole rest of the
+            return alpha  # burn: the attitude is held at the limit
         step = -f / slope
         step = min(max(step, -0.05), 0.05)  # at most ~3 deg a Newton step
-        new = min(max(alpha + step, -alpha_max), alpha_max)
+        new = min(max(alpha + step, -top), top)
         if abs(new - alpha) < 1e-9:
             return new
         alpha = new
     return alpha
+
+
+@numba.njit(cache=True)
+def stage2_alpha(command: float, alpha_max: float, thrust: float, m: float, ny_max: float) -> float:
+    """The flown stage-2 attitude (rad): the command within ``alpha_max`` and the load limit."""
+    lim = min(alpha_max, alpha_limit(thrust, m, ny_max))
+    return min(max(command, -lim), lim)
 
 
 @numba.njit(cache=True)

@@ -93,12 +93,12 @@ from slv_mdao.trajectory.guidance import (
     KICK_SOLVED,
     MOST_WASTE_P0,
     NEWTON_ITERATIONS,
-    alpha_limit,
     guidance_vector,
     kick_alpha,
     solve_kick,
     solve_kick_bracketed,
     solve_stage2_alpha,
+    stage2_alpha,
     time_to_apoapsis,
 )
 from slv_mdao.trajectory.pitch_program import pitch_program
@@ -328,7 +328,7 @@ def _evaluate(
         sn = (t - steer[2]) / steer[3]
         alpha = kick_alpha(v, gam, r, m, thrust, sn, steer[0], steer[1], steer[4], steer[5])
     elif alpha_mode == 4:
-        alpha = steer[0]
+        alpha = stage2_alpha(steer[0], steer[1], thrust, m, steer[5])
     else:
         alpha = 0.0
 
@@ -554,6 +554,7 @@ def simulate_kernel(
         if guided and ph == 4:
             amode = 4
             steer[0] = 0.0
+            steer[1] = guidance[G_ALPHA2_MAX]
         elif guided and ph == 5 and not crashed:
             # event-based ignition: the coast ends at the flown state's predicted apogee
             t_apo = time_to_apoapsis(R_EARTH + x[2], x[0], x[1])
@@ -592,11 +593,10 @@ def simulate_kernel(
                         dtpred,
                         steer[0],
                         guidance[G_TARGET_RADIUS],
-                        # within the attitude limit and the normal-load limit at burnout
-                        min(
-                            guidance[G_ALPHA2_MAX],
-                            alpha_limit(tvac, x[4] - md * (n - k) * dt, guidance[G_NORMAL_LOAD]),
-                        ),
+                        # flown within the attitude limit and, at each instant, the
+                        # normal-load limit
+                        guidance[G_ALPHA2_MAX],
+                        guidance[G_NORMAL_LOAD],
                     )
                 elif n - k >= 2:
                     while True:

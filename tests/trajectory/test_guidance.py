@@ -245,14 +245,26 @@ def test_a_motor_short_of_the_target_s_energy_flies_the_most_energy(optimum):
 def test_the_stage2_steering_stays_within_the_normal_load_limit(optimum):
     """+2 % stage-1 thrust and +1 % stage-1 Isp: the stage-2 law steers about -5.5 deg to
     lower the apogee (a normal load factor of about 0.3 at burnout). With the widest
-    attitude limit (20 deg) and a normal-load limit of 0.2, the steering is held at the
-    load limit through the stage-2 burn instead."""
+    attitude limit (20 deg) and a normal-load limit of 0.2, the attitude is held at the
+    load limit of each instant through the stage-2 burn: the thrust's normal load
+    ``T sin(alpha) / (m g0)`` is 0.2 from ignition to burnout, so ``|alpha|`` falls as the
+    mass does (the limit of the burnout mass alone would leave the early burn at a
+    third of it). Lift adds a little at ignition (q about 1.9 kPa at 49 km)."""
+    from slv_mdao.data.earth import G0
+
     tight = {**CLOSED, "stage2_alpha_limit": 20.0, "kick_normal_load": 0.2}
     high = {"stage1_thrust_factor": 1.02, "stage1_isp_factor": 1.01}
     out, ts, *_ = _fly(optimum, tight, **high)
     assert out["status"] == 0
-    stage2 = np.abs(ts["n_y"][ts["phase"] == 4])
-    assert 0.19 < stage2.max() <= 0.2 + 1e-6, stage2.max()
+    s2 = ts["phase"] == 4
+    alpha = np.radians(ts["alpha"][s2])
+    thrust_load = np.abs(ts["thrust"][s2] * np.sin(alpha) / (ts["mass"][s2] * G0))
+    assert np.all(thrust_load <= 0.2 + 1e-9), thrust_load.max()
+    assert np.all(thrust_load > 0.199), thrust_load.min()  # at the limit all the burn
+    assert np.all(np.diff(np.abs(alpha)) <= 1e-12)  # |alpha| falls with the mass
+    assert abs(alpha[0]) > 2.5 * abs(alpha[-1])
+    total = np.abs(ts["n_y"][s2])
+    assert total.max() <= 0.2 * 1.05 and total[-1] <= 0.2 + 1e-6, total
 
 
 def test_a_motor_short_of_the_target_falls_back_and_never_crashes(optimum):
