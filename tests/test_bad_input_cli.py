@@ -299,6 +299,23 @@ def test_enumerate_reliability_is_not_a_resume(refused, paper_case_path, tmp_pat
     refused(["enumerate", "--reliability", "0.9", "--quiet"], "'case'", "a case file")
 
 
+@pytest.mark.parametrize("command", ["optimize", "enumerate"])
+def test_reliability_is_refused_under_mpiexec(
+    refused, paper_case_path, tmp_path, monkeypatch, command
+):
+    """Every rank would write the same calibration and summary files: one process only."""
+    from slv_mdao.optimization import parallel
+
+    monkeypatch.setattr(parallel, "size", lambda: 2)
+    out = tmp_path / "rel"
+    refused(
+        [command, paper_case_path, "--reliability", "0.9", "--out", out, "--quiet"],
+        "'--reliability' = 0.9",
+        "not under mpiexec (2 ranks)",
+        absent=(out,),
+    )
+
+
 def test_enumerate_reliability_of_a_three_d_case(refused, tmp_path):
     case = CASES_DIR / "alcantara_600km_equatorial.toml"
     out = tmp_path / "rel"
