@@ -66,6 +66,8 @@ PAIR_STARTS_RECORDING = "starts.sqlite"
 STUDY_CSV = "study.csv"
 STUDY_JSON = "study.json"
 STUDY_POINTS_DIR = "points"
+#: Folder of a study point's reliability-based design (``study --reliability P``).
+STUDY_RELIABILITY_DIR = "reliability"
 POINT_RESULT_FILE = "point.json"
 STUDY_REPORT = "study.md"
 #: The performance chart of ``slv-mdao capability``: one row per orbit (CSV and JSON),

@@ -419,3 +419,73 @@ def test_a_lighter_higher_orbit_that_cannot_fly_the_lower_one_is_not_a_miss(pape
     assert "missed a lighter design" not in text
     assert "Where the mass falls toward a harder mission" in text
     assert "infeasible: c01_final_velocity" in text
+
+
+def test_bad_study_reliability_input_is_refused(refused, tmp_path):
+    out = tmp_path / "study"
+    vary = ["--vary", "payload_mass=90,100", "--out", out]
+    refused(["study", PAPER_CASE, *vary, "--reliability", "1.2"], "'--reliability' = 1.2")
+    refused(
+        ["study", PAPER_CASE, *vary, "--reliability", "0.9", "--certify"],
+        "'--reliability' = 0.9",
+        "not with --certify",
+        absent=[out],
+    )
+    site = PAPER_CASE.parent / "alcantara_600km_equatorial.toml"
+    refused(["study", site, *vary, "--reliability", "0.9"], "'--reliability'", "2-D", absent=[out])
+    refused(["study", "--resume", tmp_path, "--reliability", "0.9"], "--reliability")
+
+
+@pytest.mark.slow
+def test_a_reliability_study_makes_each_point_a_reliability_based_design(tmp_path, monkeypatch):
+    """``study --reliability P``: each point's SORA cycles, its row the robust design's."""
+    import functools
+
+    from slv_mdao.names import RELIABILITY_FILE
+    from slv_mdao.optimization import reliability
+    from slv_mdao.optimization.study import point_best_design, run_study
+
+    small = functools.partial(
+        reliability.optimize_reliable,
+        max_cycles=1,
+        calibration_samples=200,
+        verification_samples=200,
+    )
+    monkeypatch.setattr(reliability, "optimize_reliable", small)
+    guided = PAPER_CASE.parent / "paper_guided_600km.toml"
+    case = load_case(guided).with_settings(pop_size=40, generations=25, evidence="none")
+    out = tmp_path / "s"
+    study = run_study(
+        case, [parse_vary("payload_mass=100")], out_dir=out, reliability=0.9, record="improving"
+    )
+    assert study["complete"] and study["reliability"] == 0.9
+    (row,) = study["rows"]
+    summary = json.loads(
+        (out / STUDY_POINTS_DIR / "0" / "reliability" / RELIABILITY_FILE).read_text()
+    )
+    assert [c["run_dir"] for c in summary["cycles"]] == ["cycle-0", "cycle-1"]
+    robust = summary["robust"]
+    assert row["source"] == "reliability" and row["feasible"] == (robust is not None)
+    assert row["accepted"] == summary["accepted"]
+    if robust is not None:
+        assert row["reliability_cycle"] == robust["cycle"]
+        assert row["gross_mass_kg"] == robust["gross_mass_kg"]
+        assert [row["stage1_motor"], row["stage2_motor"]] == robust["motors"]
+        v = robust["verification"]
+        assert row["probability_within_band"] == v["probability_within_band"]
+        assert row["wilson95_low"] == v["wilson95"][0]
+        design = point_best_design(out, row)
+        assert design["stage1_motor"] == row["stage1_motor"]
+    with open(out / STUDY_CSV) as fh:
+        header = next(csv.reader(fh))
+    assert header[-5:] == [
+        "accepted",
+        "probability_within_band",
+        "wilson95_low",
+        "mass_penalty",
+        "reliability_cycle",
+    ]
+    from slv_mdao.post.study_report import format_study
+
+    text = format_study(study)
+    assert ("P(band)" in text) == (robust is not None)

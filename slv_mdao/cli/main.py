@@ -553,7 +553,8 @@ def cmd_study(args: argparse.Namespace) -> int:
         _refuse_with_resume(
             args,
             ("case", "set", "vary", "bounds", "pop", "gen", "seed", "out", "algorithm")
-            + ("objective", "certify", "starts", "maxiter", "record", "evidence"),
+            + ("objective", "certify", "starts", "maxiter", "record", "evidence")
+            + ("reliability",),
             "study",
         )
         folder = check_input_folder(args.resume, "--resume")
@@ -569,6 +570,7 @@ def cmd_study(args: argparse.Namespace) -> int:
             resume=True,
             progress=not args.quiet,
             record=st.get("record", "all"),  # a study from before the record modes: all
+            reliability=st.get("reliability"),
         )
     else:
         if args.case is None:
@@ -576,6 +578,8 @@ def cmd_study(args: argparse.Namespace) -> int:
         axes = [parse_vary(v) for v in args.vary or []]
         if args.out is not None:
             check_output_folder(args.out, "--out")
+        if args.reliability is not None:
+            _check_reliability(args.reliability)
         case = with_bounds(_load(args).with_settings(seed=args.seed), args.bounds or [])
         study = run_study(
             case,
@@ -586,6 +590,7 @@ def cmd_study(args: argparse.Namespace) -> int:
             command=_command_line(args),
             progress=not args.quiet,
             record=STUDY_RECORD if args.record is None else args.record,
+            reliability=args.reliability,
         )
     if is_root():
         if not args.no_report:
@@ -932,6 +937,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=RECORD_METAVAR,
         help=f"what each point's cases.sqlite holds (default {STUDY_RECORD}: each new best "
         "design; all: every evaluated case), as optimize --record (docs/studies.md)",
+    )
+    st.add_argument(
+        "--reliability",
+        type=float,
+        metavar="P",
+        help="each point a reliability-based design (optimize --reliability P: SORA cycles "
+        "of the point's search, each verified by 2,000 dispersed flights); not with "
+        "--certify",
     )
     st.add_argument("--quiet", action="store_true", help="no progress display")
     _break_lock(st)

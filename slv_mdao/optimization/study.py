@@ -60,12 +60,14 @@ from slv_mdao.names import (
     MOTOR_SLOTS,
     POINT_RESULT_FILE,
     RECORDER_FILE,
+    RELIABILITY_CYCLE_DIR,
     RESULT_FILE,
     RUN_FILE,
     STUDY_CSV,
     STUDY_JSON,
     STUDY_POINTS_DIR,
     STUDY_RECORD,
+    STUDY_RELIABILITY_DIR,
     motor_index_name,
 )
 from slv_mdao.optimization import parallel
@@ -434,11 +436,13 @@ def run_point(
     out_dir: str,
     certify: dict[str, int] | None,
     record: str = STUDY_RECORD,
+    reliability: float | None = None,
 ) -> dict[str, Any]:
     """One point of a study: its search (resumed or rerun if stopped), its certificate.
 
-    Never raises an ``Exception``: a point that fails is a row with ``feasible = False``
-    and the reason. Writes the row to ``points/<index>/point.json``.
+    With ``reliability`` ``P``, the point is a reliability-based design instead
+    (:func:`_reliable_point`). Never raises an ``Exception``: a point that fails is a row
+    with ``feasible = False`` and the reason. Writes the row to ``points/<index>/point.json``.
     """
     with parallel.one_blas_thread():
         folder = point_folder(out_dir, index)
@@ -446,7 +450,10 @@ def run_point(
         t0 = time.perf_counter()
         row: dict[str, Any] = {"index": index, **point}
         try:
-            row.update(_search_point(case, folder, certify, record))
+            if reliability is not None:
+                row.update(_reliable_point(case, folder, reliability, record))
+            else:
+                row.update(_search_point(case, folder, certify, record))
         except (RecorderFault, ResumeMismatch, Exception) as exc:
             if safe_files.is_disk_fault(exc):  # a full disk stops the study, not the point
                 raise safe_files.DiskFaultError(
@@ -531,6 +538,64 @@ def _search_point(
     return row
 
 
+def _reliable_point(case: Case, folder: Path, probability: float, record: str) -> dict[str, Any]:
+    """The point's reliability-based design (``study --reliability P``).
+
+    The SORA cycles of :func:`~slv_mdao.optimization.reliability.optimize_reliable`, each
+    by the point's own search, in ``points/<i>/reliability/`` (a point stopped part-way is
+    run again from its first cycle). The row is the robust design's (the accepted one, or
+    the last verified), with its verification; a point whose cycles found no design that
+    holds the band at the points is infeasible.
+    """
+    from slv_mdao.optimization import reliability as rel
+
+    rdir = folder / STUDY_RELIABILITY_DIR
+    search = rel.search_by_optimize(
+        progress=False, handle_signals=False, check_budget=False, record=record
+    )
+    summary = rel.optimize_reliable(
+        case, probability, rdir, search=search, progress=False, overwrite=True
+    )
+    evaluations = 0
+    for cycle in summary["cycles"]:
+        result = read_folder_json(rdir / cycle["run_dir"] / RESULT_FILE, optional=True)
+        evaluations += int((result or {}).get("evaluations", 0))
+    robust = summary["robust"]
+    best, objective = None, None
+    if robust is not None:
+        result = read_folder_json(rdir / robust["run_dir"] / RESULT_FILE)
+        best, objective = result["best"], result.get("best_objective")
+    v = (robust or {}).get("verification") or {}
+    row = {
+        "stage1_motor": best["design"][MOTOR_SLOTS[0]] if best else None,
+        "stage2_motor": best["design"][MOTOR_SLOTS[1]] if best else None,
+        "gross_mass_kg": best["gross_mass_kg"] if best else None,
+        "objective": objective,
+        "feasible": best is not None,
+        "tightest": _tightest(best["constraints"]) if best else {},
+        "at_bounds": at_bounds(case, best["design"]) if best else [],
+        "evaluations": evaluations,
+        "status": "finished",
+        "reason": ""
+        if summary["accepted"]
+        else (
+            f"P(within the band) {v['probability_within_band']:.4f} (95 % from "
+            f"{v['wilson95'][0]:.4f}) below {probability}"
+            if best
+            else "no design holds the band at the points"
+        ),
+        "pairs": {},
+        "source": "reliability",
+        "certified": bool(robust and robust.get("certified")),
+        "reliability_cycle": robust["cycle"] if robust else None,
+        "accepted": bool(summary["accepted"]),
+        "probability_within_band": v.get("probability_within_band"),
+        "wilson95_low": (v.get("wilson95") or [None])[0],
+        "mass_penalty": summary["mass_penalty"],
+    }
+    return row
+
+
 def _optimize(optimize, case: Case, folder: Path, record: str, on_case) -> dict[str, Any]:
     return optimize(
         case,
@@ -602,6 +667,16 @@ CSV_COLUMNS: tuple[str, ...] = (
 )
 
 
+#: Columns of ``study.csv`` after those, in a study with ``--reliability``.
+RELIABILITY_CSV_COLUMNS: tuple[str, ...] = (
+    "accepted",
+    "probability_within_band",
+    "wilson95_low",
+    "mass_penalty",
+    "reliability_cycle",
+)
+
+
 #: A gross mass that falls by more than this from a point to a harder neighbour (a larger
 #: value of one axis, the others equal) is checked (:func:`cross_checks`).
 MONOTONE_TOL_KG = 1.0
@@ -642,7 +717,13 @@ def monotonicity_breaks(study: dict[str, Any]) -> list[tuple[dict[str, Any], dic
 def point_best_design(out: Path, row: dict[str, Any]) -> dict[str, Any] | None:
     """The best design of a study point: its certificate's when the row comes from it."""
     folder = point_folder(out, row["index"])
-    if row.get("source") == "certificate":
+    if row.get("source") == "reliability":
+        k = row.get("reliability_cycle")
+        if k is None:
+            return None
+        cycle = folder / STUDY_RELIABILITY_DIR / RELIABILITY_CYCLE_DIR.format(k=int(k))
+        best = (read_folder_json(cycle / RESULT_FILE, optional=True) or {}).get("best")
+    elif row.get("source") == "certificate":
         cert = read_folder_json(folder / "certificate" / CERTIFICATE_FILE, optional=True)
         best = (cert or {}).get("best")
     else:
@@ -696,7 +777,8 @@ def write_study_files(out: Path, study: dict[str, Any]) -> None:
     with safe_files.Batch(out) as batch, batch.open(out / STUDY_CSV, "w", newline="") as fh:
         batch.write_json(out / STUDY_JSON, json_safe(study))
         w = csv.writer(fh)
-        w.writerow(["index", *names, *CSV_COLUMNS])
+        columns = CSV_COLUMNS + (RELIABILITY_CSV_COLUMNS if study.get("reliability") else ())
+        w.writerow(["index", *names, *columns])
         for r in study["rows"]:
             cells = {
                 "tightest": "; ".join(
@@ -706,7 +788,7 @@ def write_study_files(out: Path, study: dict[str, Any]) -> None:
             }
             w.writerow(
                 [r["index"], *(r[n] for n in names)]
-                + [cells[c] if c in cells else r.get(c) for c in CSV_COLUMNS]
+                + [cells[c] if c in cells else r.get(c) for c in columns]
             )
 
 
@@ -720,6 +802,7 @@ def run_study(
     resume: bool = False,
     progress: bool = False,
     record: str = STUDY_RECORD,
+    reliability: float | None = None,
 ) -> dict[str, Any]:
     """Run (or resume) a study: one search per grid point; write the study folder.
 
@@ -746,6 +829,9 @@ def run_study(
     record : str
         What each point's ``cases.sqlite`` holds (``--record``, as ``optimize``'s); in
         ``run.json``, and a resumed study must have its own.
+    reliability : float or None
+        ``P``: each point is a reliability-based design (``optimize --reliability P``:
+        :func:`_reliable_point`), not ``certify``'s certificate; 2-D flights only.
 
     Returns
     -------
@@ -764,6 +850,26 @@ def run_study(
         raise InputError("command line", "--workers", workers, "must be an integer >= 1")
     check_record_mode(record)
     check_axes(axes)
+    if reliability is not None:
+        from slv_mdao.data.reliability import PROBABILITY_RANGE
+
+        reason = PROBABILITY_RANGE.problem(reliability)
+        if reason:
+            raise InputError("command line", "--reliability", reliability, reason)
+        if certify is not None:
+            raise InputError(
+                "command line",
+                "--reliability",
+                reliability,
+                "not with --certify (each cycle's search ends with its own per-pair stage)",
+            )
+        if case.site:
+            raise InputError(
+                "command line",
+                "--reliability",
+                reliability,
+                "applies to the 2-D flight (no [site])",
+            )
     case, following = base_case(case, axes)
     cases = point_cases(case, axes)
     points = grid(axes)
@@ -792,6 +898,7 @@ def run_study(
         "seed": opt.seed,
         "certify": certify,
         "record": record,
+        "reliability": reliability,
         "limits_following_mission": following,
         "workers": workers,
         "mpi_ranks": parallel.size(),
@@ -827,6 +934,7 @@ RESUME_KEYS = (
     "seed",
     "certify",
     "record",
+    "reliability",
 )
 
 
@@ -987,7 +1095,9 @@ def _study(
             flush=True,
         )
     args = [
-        (cases[i], i, points[i], str(out), settings["certify"], settings["record"]) for i in todo
+        (cases[i], i, points[i], str(out), settings["certify"], settings["record"])
+        + (settings.get("reliability"),)
+        for i in todo
     ]
     try:
         results = parallel.map_items(run_point, args, workers=workers, on_result=report)

@@ -82,9 +82,21 @@ def format_study(study: dict[str, Any]) -> str:
         vals = "".join(f"{_v(n, r[n]):>24}" for n in names)
         gm = f"{r['gross_mass_kg']:17,.1f}" if r["feasible"] else f"{'infeasible':>17}"
         tight = ", ".join(r.get("tightest") or {}) if r["feasible"] else r.get("reason", "")
+        if r.get("source") == "reliability" and r["feasible"]:
+            tight = f"{reliability_verdict(r)}; {tight}"
         lines.append(f"{vals}{pair_of(r) or '-':>8}{gm}  {tight}")
     lines.append(format_study_evidence(study))
     return "\n".join(lines)
+
+
+def reliability_verdict(row: dict[str, Any]) -> str:
+    """``P(band) 0.9430 (95 % from 0.9320), accepted`` for a point of ``--reliability``."""
+    p, lo = row.get("probability_within_band"), row.get("wilson95_low")
+    if p is None:
+        return "no verified design"
+    return f"P(band) {p:.4f} (95 % from {lo:.4f}), " + (
+        "accepted" if row.get("accepted") else "NOT accepted"
+    )
 
 
 def format_study_evidence(study: dict[str, Any]) -> str:
@@ -147,6 +159,12 @@ def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
             if study.get("certify")
             else ""
         )
+        + (
+            f", in the SORA cycles of a reliability-based design: P(within the accuracy "
+            f"band) >= {study['reliability']} (each point's `reliability/reliability.json`)"
+            if study.get("reliability")
+            else ""
+        )
         + ".",
         "",
         "Varied: "
@@ -186,6 +204,8 @@ def study_markdown(study: dict[str, Any], figures: dict[str, str]) -> list[str]:
     ]
     for r in rows:
         tight = ", ".join(f"{k} {v:+.2g}" for k, v in (r.get("tightest") or {}).items())
+        if r.get("source") == "reliability" and r["feasible"]:
+            tight = f"{reliability_verdict(r)}; {tight}"
         gm = f"{r['gross_mass_kg']:,.1f}" if r["feasible"] else f"infeasible: {r.get('reason', '')}"
         lines.append(
             f"| {r['index']} | "

@@ -449,6 +449,7 @@ RUN_SCHEMA = Obj(
         "axes": Arr(AXIS, 1),
         "certify": Maybe(Obj({"starts": Num(1, integer=True), "maxiter": Num(1, integer=True)})),
         "limits_following_mission": TEXTS,
+        "reliability": Maybe(Num(0.5, 1.0)),  # study --reliability P
         "points": COUNT,
         "points_done": COUNT,
         # pareto
@@ -645,6 +646,12 @@ ROW = Obj(
         # the headline of the point's per-pair stage (its table: the point's result.json)
         "evidence_headline": Maybe(TEXT),
         "certified": Maybe(Bool()),
+        # a point of study --reliability: its verdict, verification and robust cycle
+        "accepted": Bool(),
+        "probability_within_band": Maybe(Num(0.0, 1.0)),
+        "wilson95_low": Maybe(Num(0.0, 1.0)),
+        "mass_penalty": Maybe(NUM),
+        "reliability_cycle": Maybe(COUNT),
         **{name: NUM for name in MISSION_FIELDS},
     },
     where=_row_consistent,
