@@ -93,9 +93,9 @@ def test_indices_rise_only_for_modes_that_fail_beyond_their_share():
 
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
-    """Two robust cycles of a small search (30 x 20, no per-pair stage), 300 samples."""
+    """Two robust cycles of a small search (40 x 25, no per-pair stage), 300 samples."""
     case = load_case(CASES / "paper_guided_600km.toml").with_settings(
-        pop_size=30, generations=20, evidence="none"
+        pop_size=40, generations=25, evidence="none"
     )
     out = tmp_path_factory.mktemp("rel") / "run"
     summary = optimize_reliable(
