@@ -291,7 +291,8 @@ def _evaluate(
     guidance (:mod:`slv_mdao.trajectory.guidance`): 3 tangent pitch law
     ``tan theta = steer[0] + steer[1] s + steer[4] s^2``, ``s = (t - steer[2]) / steer[3]``,
     ``alpha = theta - gamma``, ``|alpha|`` limited so that ``T sin(alpha) / (m g0)`` stays
-    within ``steer[5]``; 4 constant ``alpha = steer[0]``.
+    within ``steer[5]``; 4 the constant command ``steer[0]`` held within ``steer[1]`` and,
+    at each instant, the normal-load limit ``steer[5]`` (:func:`stage2_alpha`).
     Writes ``deriv`` (5) and returns (alpha, mach, rho, q, n_x, n_y, thrust, drag).
     """
     v = x[0]
