@@ -296,14 +296,21 @@ def next_level(
     A feasible cycle moves up by ``step`` (at most to 1); an infeasible one halves the step
     and goes back to ``last_level`` (the last level with a feasible design) plus the new
     step, which stays halved from then on; None (stop) when that step falls under
-    ``MIN_LEVEL_STEP``.
+    ``MIN_LEVEL_STEP``. The new level stays below the failed one (at most half-way back
+    from it, when the full level cut the last step short). At the full level, where the
+    indices were calibrated after the last feasible cycle (so that its level is this
+    one's), an infeasible cycle goes down by the new step instead: never above 1, never
+    the same points again.
     """
     if feasible:
         return min(1.0, level + step), level, step
     step = 0.5 * step
     if step < MIN_LEVEL_STEP:
         return None
-    return last_level + step, last_level, step
+    if last_level >= level:  # at the top, the indices raised since the last feasible cycle
+        return level - step, last_level, step
+    # below the failed level (reached by a step the full level may have cut short)
+    return last_level + min(step, 0.5 * (level - last_level)), last_level, step
 
 
 def optimize_reliable(

@@ -160,6 +160,24 @@ def test_the_continuation_step_stays_halved_after_an_infeasible_cycle():
     assert after is None and step / 2 < MIN_LEVEL_STEP
 
 
+def test_at_the_full_level_an_infeasible_cycle_goes_down_never_above_one():
+    """The indices calibrated at the full level, the next cycle there infeasible: the
+    points come down (bisecting towards the last feasible level), never above the full
+    indices and never the same points again."""
+    from slv_mdao.data.reliability import LEVEL_STEP
+    from slv_mdao.optimization.reliability import next_level
+
+    level, last, step = next_level(1.0, 1.0, LEVEL_STEP, False)  # calibrated, infeasible
+    assert level == pytest.approx(1.0 - LEVEL_STEP / 2) and last == 1.0
+    level, last, step = next_level(level, last, step, True)  # feasible below: up again
+    assert (level, last) == pytest.approx((1.0, 1.0 - LEVEL_STEP / 2))
+    level, last, step = next_level(level, last, step, False)  # half-way between the two
+    assert level == pytest.approx(1.0 - LEVEL_STEP / 4) and level < 1.0
+    for lv, lst in ((1.0, 1.0), (1.0, 0.9), (0.95, 0.9)):
+        after = next_level(lv, lst, 0.2, False)
+        assert after[0] <= 1.0 and after[0] != lv
+
+
 def test_overwrite_removes_only_the_replaced_runs_idle_cycle_folders(tmp_path):
     import os
 
