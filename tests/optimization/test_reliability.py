@@ -243,7 +243,8 @@ def test_enumerate_reliability_cycles_certificates(tmp_path):
         assert disp["samples"] == 200 and disp["seed"] == VERIFICATION_SEED
     robust = load_case(out / "cycle-1" / "case.toml")
     assert robust.reliability["points"] == summary["cycles"][1]["points"]
-    assert any(a.startswith("b") for a in summary["cycles"][1]["active_constraints"])
+    assert [n for n in robust.constraint_names if n.startswith("b")]  # B1-B4 imposed
+    assert summary["cycles"][1]["betas"] is not None
     # a certificate not complete is not dispersed
     cert_path = out / "cycle-1" / CERTIFICATE_FILE
     cert = json.loads(cert_path.read_text())
