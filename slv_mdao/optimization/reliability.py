@@ -51,6 +51,7 @@ design side by side: the mass penalty, the probability, the constraints that dro
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -59,6 +60,7 @@ from typing import Any
 
 import numpy as np
 
+from slv_mdao import safe_files
 from slv_mdao.case import Case
 from slv_mdao.data.dispersions import DISPERSIONS
 from slv_mdao.data.reliability import (
@@ -87,7 +89,7 @@ from slv_mdao.optimization.dispersions import (
     read_best_design,
     run_dispersions,
 )
-from slv_mdao.storage.folder import write_json_atomic
+from slv_mdao.storage.folder import lock_owner, write_json_atomic
 from slv_mdao.trajectory.guidance import insertion_apses
 
 _PHI = NormalDist()
@@ -482,19 +484,11 @@ def remove_stale_cycles(out: Path, n_cycles: int) -> list[str]:
     Only folders named as a cycle and not in use (no live lock) are removed; their names
     are returned. A folder in use is left, and named on standard error.
     """
-    import re
-    import sys
-
-    from slv_mdao import safe_files
-    from slv_mdao.storage.folder import lock_owner
-
-    pattern = re.compile(
-        "^" + re.escape(RELIABILITY_CYCLE_DIR).replace(re.escape("{k}"), "([0-9]+)") + "$"
-    )
+    prefix = RELIABILITY_CYCLE_DIR.format(k="")  # "cycle-"
     removed = []
     for entry in sorted(out.iterdir()):
-        m = pattern.match(entry.name)
-        if not m or int(m.group(1)) < n_cycles:
+        k = entry.name[len(prefix) :]
+        if not (entry.name.startswith(prefix) and k.isascii() and k.isdigit()) or int(k) < n_cycles:
             continue
         if entry.is_symlink() or not entry.is_dir():
             continue

@@ -186,7 +186,16 @@ def test_overwrite_removes_only_the_replaced_runs_idle_cycle_folders(tmp_path):
     from slv_mdao.storage.folder import lock_record
 
     out = tmp_path / "rel"
-    for name in ("cycle-0", "cycle-1", "cycle-2", "cycle-3", "cycle-10", "cycles", "notes"):
+    for name in (
+        "cycle-0",
+        "cycle-1",
+        "cycle-2",
+        "cycle-3",
+        "cycle-10",
+        "cycles",
+        "notes",
+        "cycle-\u00b2",
+    ):
         (out / name).mkdir(parents=True)
         (out / name / "result.json").write_text("{}")
     (out / "cycle-4").write_text("a file, not a cycle folder")
@@ -195,7 +204,16 @@ def test_overwrite_removes_only_the_replaced_runs_idle_cycle_folders(tmp_path):
     removed = remove_stale_cycles(out, 2)
     assert sorted(removed) == ["cycle-10", "cycle-2"]
     left = sorted(p.name for p in out.iterdir())
-    assert left == ["cycle-0", "cycle-1", "cycle-3", "cycle-4", "cycle-5", "cycles", "notes"]
+    assert left == [
+        "cycle-0",
+        "cycle-1",
+        "cycle-3",
+        "cycle-4",
+        "cycle-5",
+        "cycle-\u00b2",
+        "cycles",
+        "notes",
+    ]
     assert (out / "cycle-0" / "result.json").exists()  # the link's target untouched
 
 
