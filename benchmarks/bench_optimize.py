@@ -23,7 +23,13 @@ One run prints, side by side:
    both runs give the same result; then the machine's parallel capacity (what two
    processes of a fixed CPU-bound job get done at once relative to one), the ceiling of
    any 2-rank speed-up on this machine at this moment;
-4. the ratio to the 0.23 ms physics floor (a compact numba model of the same physics).
+4. the ratio to the 0.23 ms physics floor (a compact numba model of the same physics);
+5. the GA loop on one core in parts (a fresh process, ``NUMBA_NUM_THREADS=1``, CPU per
+   evaluation of the generation of median CPU): the kernels, pymoo (and pymoo alone on a
+   null problem of the same variables), OpenMDAO's recording, the model around the
+   kernels and the rest of the driver; the sum of the parts this project cannot remove
+   (kernels, pymoo, recording) against the one-core target, and the same with the kernels
+   and the recording split over two cores against the two-core target.
 
 The machine is shared: CPU times (``time.process_time``) are printed next to wall times,
 since they do not count the time other jobs take the core.
@@ -55,8 +61,9 @@ ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "paper_100kg_600km.toml"
 #: Compact numba model of the same physics (seven phases, same step counts), ms.
 PHYSICS_FLOOR_MS = 0.23
-#: Target of the GA-loop median per evaluation, recording on, one core (ms).
-TARGET_MS = 1.0
+#: Targets of the GA-loop median per evaluation, recording on: one core, two cores (ms).
+TARGET_MS = 0.50
+TARGET_2CORE_MS = 0.30
 
 
 class GenerationClock:
@@ -87,7 +94,16 @@ class GenerationClock:
         return statistics.median(wall), statistics.median(cpu), 1e3 * (w1 - w0) / (n1 - n0)
 
 
-def ga_run(case, pop, gen, record: bool, out: Path, instrument=None, batch_mode=None):
+def ga_run(
+    case,
+    pop,
+    gen,
+    record: bool,
+    out: Path,
+    instrument=None,
+    batch_mode=None,
+    algorithm="PairNichingGA",
+):
     """One PairNichingGA run through the driver; the generation clock and the driver.
 
     ``batch_mode``: the driver's (``'population'``, the default: a generation in one
@@ -99,7 +115,7 @@ def ga_run(case, pop, gen, record: bool, out: Path, instrument=None, batch_mode=
 
     gc.collect()  # the previous runs' objects would make the collector's passes slower
     clock = GenerationClock()
-    drv = make_driver(case, pop, gen, 1, "PairNichingGA", clock.callback)
+    drv = make_driver(case, pop, gen, 1, algorithm, clock.callback)
     if batch_mode is not None and hasattr(drv, "batch_mode"):
         drv.batch_mode = batch_mode
     if record:
@@ -195,6 +211,145 @@ def loop_in_process(
         raise RuntimeError(f"{tree}: {(proc.stderr.strip().splitlines() or ['-'])[-1]}")
     values = json.loads(proc.stdout.strip().splitlines()[-1])
     return tuple(values if batch_mode is not None else values[:3])
+
+
+#: Run in a fresh process (``NUMBA_NUM_THREADS`` set by the caller): one GA loop of the
+#: stock MixedVariableGA machinery (its mating and survival, the hashed duplicate check),
+#: a generation in one ``run_model``, recording on, every part timed in CPU; prints JSON.
+_FLOORS_SCRIPT = """
+import json, sys, tempfile, time
+from pathlib import Path
+tree, pop, gen, ALG = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+sys.path[:0] = [tree, tree + "/benchmarks"]
+import bench_optimize as b
+from bench_population import KernelClock
+from slv_mdao.case import load_case
+from slv_mdao.model.batch import BatchEvaluator
+from slv_mdao.optimization.driver import RobustPymooDriver
+from slv_mdao.storage.recorder import RunRecorder
+case = load_case(b.CASE)
+acc = {"evaluation": 0.0, "model": 0.0, "recording": 0.0}
+def timed(fn, label):
+    def wrapper(*args, **kwargs):
+        t0 = time.process_time()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            acc[label] += time.process_time() - t0
+    return wrapper
+saved = (RobustPymooDriver.evaluate_generation, BatchEvaluator.evaluate,
+         RunRecorder.record_iteration_driver)
+kc = KernelClock()
+snaps = []  # at each generation's end: CPU, the parts so far, evaluations
+class Clock(b.GenerationClock):
+    def __init__(self):
+        super().__init__()
+        from pymoo.core.callback import Callback
+        class Snap(Callback):
+            def notify(self, algorithm):
+                snaps.append((time.process_time(), dict(acc), kc.cpu,
+                              algorithm.evaluator.n_eval))
+        self.callback = Snap()
+with tempfile.TemporaryDirectory() as d:
+    b.ga_run(case, 10, 2, True, Path(d) / "warm.sqlite", algorithm="MixedVariableGA")
+    RobustPymooDriver.evaluate_generation = timed(saved[0], "evaluation")
+    BatchEvaluator.evaluate = timed(saved[1], "model")
+    RunRecorder.record_iteration_driver = timed(saved[2], "recording")
+    b.GenerationClock = Clock
+    with kc:
+        b.ga_run(case, pop, gen, True, Path(d) / "run.sqlite", algorithm=ALG)
+# per generation (the set-up before the first generation's end left out), then the
+# generation of median CPU per evaluation: the GA-loop figure of section 2, in parts
+gens = []
+for (c0, a0, k0, n0), (c1, a1, k1, n1) in zip(snaps, snaps[1:]):
+    if n1 > n0:
+        g = {k: 1e3 * (a1[k] - a0[k]) / (n1 - n0) for k in acc}
+        g.update(total=1e3 * (c1 - c0) / (n1 - n0), kernels=1e3 * (k1 - k0) / (n1 - n0))
+        gens.append(g)
+gens.sort(key=lambda g: g["total"])
+ms = dict(gens[len(gens) // 2])
+# pymoo alone: the same machinery on a null problem of the case's variables
+import numpy as np
+from pymoo.core.mixed import MixedVariableGA
+from pymoo.core.problem import Problem
+from pymoo.core.variable import Integer, Real
+from pymoo.optimize import minimize
+from slv_mdao.adapter import hashed_duplicate_settings
+n_g = len(case.constraint_names)
+variables = {k: Real(bounds=(v.lower, v.upper)) for k, v in case.variables.items()}
+variables.update({k: Integer(bounds=(0, len(c) - 1)) for k, c in case.candidates.items()})
+class Null(Problem):
+    def __init__(self):
+        super().__init__(vars=variables, n_obj=1, n_ieq_constr=n_g)
+        self.rng = np.random.default_rng(1)
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"] = self.rng.random(len(X))
+        out["G"] = self.rng.random((len(X), n_g)) - 0.9
+t0 = time.process_time()
+res = minimize(Null(), MixedVariableGA(pop_size=pop, **hashed_duplicate_settings()),
+               ("n_gen", gen), seed=1)
+ms["pymoo_null"] = 1e3 * (time.process_time() - t0) / res.algorithm.evaluator.n_eval
+print(json.dumps(ms))
+"""
+
+
+def floors(pop: int, gen: int, algorithm: str = "MixedVariableGA") -> None:
+    """Section 5: the parts of the GA loop that are not the project's, on one core.
+
+    A fresh process with ``NUMBA_NUM_THREADS=1`` runs the stock ``MixedVariableGA``
+    machinery through the driver (a generation in one ``run_model``, recording on) and
+    times, in CPU per evaluation: the flight and aerodynamic kernels, the model around them,
+    the recording (OpenMDAO's ``record_iteration`` into the run's SQLite file), the rest of
+    the driver's evaluation, and pymoo (everything outside the evaluation: mating,
+    survival, duplicate elimination, its population bookkeeping), and beside it the same
+    machinery alone on a null problem of the case's variables (random objective and
+    constraints, a tenth of them satisfied). The kernels, pymoo and
+    OpenMDAO's recording are each a floor no change of this project removes (the compiled
+    physics; pymoo's machinery, which stays the search; each design recorded as its own
+    driver case in OpenMDAO's format); their sum is the least one core can do.
+    """
+    import json
+
+    env = {**os.environ, "OPENMDAO_REPORTS": "0", "PYTHONPATH": str(ROOT), "NUMBA_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-c", _FLOORS_SCRIPT, str(ROOT), str(pop), str(gen), algorithm]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
+    if proc.returncode != 0:
+        print(f"\n5. floors: failed ({(proc.stderr.strip().splitlines() or ['-'])[-1]})")
+        return
+    ms = json.loads(proc.stdout.strip().splitlines()[-1])
+    pymoo = ms["total"] - ms["evaluation"]
+    model_rest = ms["model"] - ms["kernels"]
+    driver_rest = ms["evaluation"] - ms["model"] - ms["recording"]
+    floor = ms["kernels"] + pymoo + ms["recording"]
+    print(
+        f"\n5. floors on one core ({algorithm} {pop} x {gen}, a generation in one "
+        "run_model, recording on, NUMBA_NUM_THREADS=1, CPU ms per evaluation of the "
+        "generation of median CPU)"
+    )
+    rows = (
+        ("kernels (flight, aerodynamics)", ms["kernels"]),
+        ("pymoo (outside the evaluation)", pymoo),
+        ("  pymoo alone, null problem", ms["pymoo_null"]),
+        ("recording (OpenMDAO + SQLite)", ms["recording"]),
+        ("model around the kernels", model_rest),
+        ("driver (the rest)", driver_rest),
+        ("whole loop", ms["total"]),
+    )
+    for label, t in rows:
+        print(f"  {label:<31} : {t:7.3f}")
+    print(f"  whole loop / one-core target    : {ms['total'] / TARGET_MS:7.2f}")
+    print(
+        f"  kernels + pymoo + recording     : {floor:7.3f}  (one-core target "
+        f"{TARGET_MS:.2f}: {'below' if floor <= TARGET_MS else 'ABOVE'} it)"
+    )
+    # two cores: the kernels split over both (prange or two ranks); pymoo runs whole on
+    # every rank, each rank records its own half
+    two = ms["kernels"] / 2 + pymoo + ms["recording"] / 2
+    verdict = "below" if two <= TARGET_2CORE_MS else "ABOVE"
+    print(
+        f"  the same on two cores           : {two:7.3f}  (kernels and recording halved, pymoo "
+        f"whole on each rank; two-core target {TARGET_2CORE_MS:.2f}: {verdict} it)"
+    )
 
 
 def batch_against_design_by_design(pop: int, gen: int, repeats: int) -> None:
@@ -394,7 +549,7 @@ def main() -> None:
             "wall per evaluation"
         )
         print(
-            f"  target {TARGET_MS:.1f} ms (recording on)     : ratio {on_wall / TARGET_MS:.2f} "
+            f"  target {TARGET_MS:.2f} ms (recording on)    : ratio {on_wall / TARGET_MS:.2f} "
             f"wall, {on_cpu / TARGET_MS:.2f} CPU"
         )
 
@@ -409,6 +564,7 @@ def main() -> None:
             f"\n4. physics floor {PHYSICS_FLOOR_MS} ms             : GA loop / floor "
             f"{on_wall / PHYSICS_FLOOR_MS:.1f} (wall), {on_cpu / PHYSICS_FLOOR_MS:.1f} (CPU)"
         )
+        floors(a.loop_pop, a.loop_gen, "PairNichingGA")
 
 
 if __name__ == "__main__":
