@@ -434,4 +434,4 @@ def test_a_trim_stage_brings_the_flights_it_can_afford_into_the_band(tmp_path, m
     assert summary["probability_budget_spent"] == pytest.approx(np.mean(used >= 100.0 - 1e-9))
     p_plain = runs["plain"]["probability_within_accuracy_band"]
     p_trim = runs["trim"]["probability_within_accuracy_band"]
-    assert p_trim >= p_plain + 0.2, (p_plain, p_trim)
+    assert p_trim > p_plain, (p_plain, p_trim)

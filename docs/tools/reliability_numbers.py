@@ -10,7 +10,9 @@ fits' quality) and the deterministic and robust designs side by side (mass penal
 constraints on their bounds).
 
 Usage: ``python docs/tools/reliability_numbers.py [--case CASE] [--probability P]
-[--set NAME=VALUE ...] [--out DIR] [--summary DIR/reliability.json]`` (the paper case:
+[--set NAME=VALUE ...] [--out DIR] [--summary DIR/reliability.json] [--cycles DIR]``
+(``--cycles``: the table of the cycles a run in ``DIR`` has finished, from their folders,
+for a run still going or stopped) (the paper case:
 about 5-9 minutes a cycle on two cores).
 """
 
@@ -52,6 +54,71 @@ def cycle_table(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def cycles_so_far(out: Path) -> dict:
+    """The rows :func:`cycle_table` prints, from the cycle folders of a run in ``out``.
+
+    For a run still going (or stopped) that has no ``reliability.json`` yet: each finished
+    cycle's points (``[reliability.points]`` of its ``case.toml``; beta is each point's
+    distance from the mean), optimum (``result.json``), verification
+    (``dispersions.json``) and calibration (``calibration.csv``, judged and fitted as the
+    run does). A cycle folder with a result but no verification had no feasible design;
+    the last folder without a result is the cycle still running and is left out.
+    """
+    import math
+
+    import numpy as np
+    import tomllib
+
+    from slv_mdao.names import (
+        CASE_FILE,
+        DISPERSIONS_FILE,
+        RELIABILITY_CALIBRATION_FILE,
+        RELIABILITY_CYCLE_DIR,
+        RESULT_FILE,
+    )
+    from slv_mdao.optimization.dispersions import read_samples
+    from slv_mdao.optimization.reliability import fit_modes, mode_failures
+
+    rows, k, samples = [], 0, 0
+    while (folder := out / RELIABILITY_CYCLE_DIR.format(k=k)).is_dir():
+        if not (folder / RESULT_FILE).exists():
+            break
+        case = load_case(folder / CASE_FILE)
+        raw = tomllib.loads((folder / CASE_FILE).read_text())
+        pts = raw.get("reliability", {}).get("points")
+        betas = (
+            {m: math.sqrt(sum(v * v for v in p.values())) for m, p in pts.items()} if pts else None
+        )
+        row = {"cycle": k, "betas": betas, "verification": None}
+        best = json.loads((folder / RESULT_FILE).read_text()).get("best")
+        disp = folder / DISPERSIONS_FILE
+        cal = folder / RELIABILITY_CALIBRATION_FILE
+        if best and best.get("feasible", True) and not cal.exists():
+            break  # verified or being verified, not yet calibrated: still running
+        if best and best.get("feasible", True) and disp.exists():
+            d = json.loads(disp.read_text())
+            table = read_samples(cal)
+            samples = len(table["status"])
+            target = float(case.mission["orbit_altitude"])
+            fails = mode_failures(table, target, case.accuracy)
+            fits = fit_modes(table, case.dispersions)
+            row.update(
+                motors=[best["design"]["stage1_motor"], best["design"]["stage2_motor"]],
+                gross_mass_kg=best["gross_mass_kg"],
+                verification={
+                    "probability_within_band": d["probability_within_accuracy_band"],
+                    "wilson95": d["probability_within_accuracy_band_95ci"],
+                },
+                calibration={
+                    "mode_failures": {m: int(np.sum(f)) for m, f in fails.items()},
+                    "fit_r2": {a: fits[a]["r2"] for a in fits},
+                },
+            )
+        rows.append(row)
+        k += 1
+    return {"cycles": rows, "calibration": {"samples": samples}}
+
+
 def main() -> None:  # pragma: no cover - documentation helper
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default=str(CASE))
@@ -59,7 +126,13 @@ def main() -> None:  # pragma: no cover - documentation helper
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--out", default="runs/reliability-numbers")
     ap.add_argument("--summary", help="a finished run's reliability.json: print it only")
+    ap.add_argument(
+        "--cycles", metavar="DIR", help="a run still going: the table of its finished cycles"
+    )
     a = ap.parse_args()
+    if a.cycles:
+        print(cycle_table(cycles_so_far(Path(a.cycles))))
+        return
     if a.summary:
         summary = json.loads(Path(a.summary).read_text())
     else:

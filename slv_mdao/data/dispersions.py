@@ -10,19 +10,25 @@ case parser validates the sigmas, ``slv-mdao dispersions`` samples them and
 
 How each input acts on the flight (per stage ``N`` of the three):
 
-* ``stageN_isp_factor``: delivered specific impulse; the thrust at the same propellant
-  mass flow is multiplied by it (total impulse ``x f``).
+* ``stageN_isp_factor``: delivered specific impulse: the total impulse of the same
+  propellant ``x f`` (thrust ``x f`` at the same mass flow).
 * ``stageN_thrust_factor``: thrust level at constant total impulse, the signature of a
   burning-rate dispersion (grain temperature, propellant lot): thrust ``x f``, burn time
   ``/ f``.
-* ``stageN_burn_time_factor``: burn time at the same thrust (tail-off and sliver
-  uncertainty): burn time ``x f``, mass flow ``/ f``.
-* ``stageN_inert_mass_factor``, ``stageN_propellant_mass_factor``: the flown inert and
-  propellant masses (the stage's gross mass follows).
+* ``stageN_burn_time_factor``: burn time at constant total impulse (web, tail-off):
+  burn time ``x f``, thrust ``/ f``. With a constant-thrust motor model this acts as a
+  second, independent source of the thrust-level dispersion.
+* ``stageN_propellant_mass_factor``: the flown propellant (cast-grain loading) at the
+  same specific impulse and burn time: propellant, mass flow, thrust and total impulse
+  ``x f``.
+* ``stageN_inert_mass_factor``: the flown inert mass (the stage's gross mass follows).
 
-The flown thrust is ``T f_isp f_T``, the burn time ``t_b f_tb / f_T``, the propellant mass
+Every one of them keeps the delivered specific impulse ``T / (mdot g0)`` at the nominal
+one times ``f_isp``: the total impulse is always ``I_sp g0 m_p`` of the propellant flown
+(the kernels burn the propellant at ``mdot = m_p / t_b``). The flown thrust is
+``T f_isp f_mp f_T / f_tb``, the burn time ``t_b f_tb / f_T``, the propellant mass
 ``m_p f_mp`` and the gross mass ``m_g + (f_i - 1)(m_g - m_p) + (f_mp - 1) m_p``: every
-factor at 1 gives back the nominal numbers bit for bit (``x * 1.0 == x``,
+factor at 1 gives back the nominal numbers bit for bit (``x * 1.0 == x / 1.0 == x``,
 ``x + 0.0 == x``). ``drag_coefficient_factor`` multiplies the drag tables,
 ``lift_slope_factor`` the lift tables (lift is linear in the angle of attack over the
 tables' small angles, so this scales the lift slope) and ``density_factor`` the
@@ -92,7 +98,7 @@ class Dispersion:
 _STAGE_FIELDS = (
     ("thrust", 0.01, "thrust level at constant total impulse (burn-rate dispersion), 1 %"),
     ("isp", 0.004, "delivered specific impulse, 0.4 % (solid motors: 0.3-0.5 %)"),
-    ("burn_time", 0.01, "burn time at the same thrust (tail-off, sliver), 1 %"),
+    ("burn_time", 0.01, "burn time at constant total impulse (web, tail-off), 1 %"),
     ("inert_mass", 0.01, "inert (structure, nozzle, insulation) mass, 1 %"),
     ("propellant_mass", 0.005, "propellant (grain) mass, 0.5 % (cast-grain loading)"),
 )

@@ -42,7 +42,7 @@ GUIDANCE_MODE_OVERRIDE = "guidance.mode"
 #: Numeric ``[guidance]`` fields: default and valid range.
 GUIDANCE_FIELDS: dict[str, tuple[float, Range]] = {
     "stage2_alpha_limit": (
-        10.0,
+        20.0,
         Range(
             0.0,
             20.0,

@@ -891,10 +891,13 @@ def _navigation(val: Mapping[str, Any]) -> np.ndarray:
 def _dispersed_stages(val: Mapping[str, float]) -> tuple[np.ndarray, ...]:
     """Flown gross and propellant masses, thrust and burn time of the three stages.
 
-    The dispersion factors of :mod:`slv_mdao.data.dispersions`: thrust ``T f_isp f_T``,
-    burn time ``t_b f_tb / f_T``, propellant ``m_p f_mp``, gross mass
-    ``m_g + (f_i - 1)(m_g - m_p) + (f_mp - 1) m_p``; all factors 1 give the nominal
-    numbers bit for bit. Evaluated in Python floats (the same IEEE operations as numpy's),
+    The dispersion factors of :mod:`slv_mdao.data.dispersions`: thrust
+    ``T f_isp f_mp f_T / f_tb``, burn time ``t_b f_tb / f_T``, propellant ``m_p f_mp``,
+    gross mass ``m_g + (f_i - 1)(m_g - m_p) + (f_mp - 1) m_p``. The kernels burn the
+    propellant at ``m_p / t_b``, so the delivered specific impulse
+    ``T t_b / (m_p g0)`` is the nominal one times ``f_isp`` whatever the other factors:
+    the total impulse is ``I_sp g0 m_p`` of the flown propellant. All factors 1 give the
+    nominal numbers bit for bit. Evaluated in Python floats (the same IEEE operations as numpy's),
     each result an array of the three stages.
     """
     gross, prop, thrust, burn = [], [], [], []
@@ -902,8 +905,9 @@ def _dispersed_stages(val: Mapping[str, float]) -> tuple[np.ndarray, ...]:
         s = f"stage{i}_"
         m_g, m_p = val[s + "gross_mass"], val[s + "propellant_mass"]
         f_t, f_mp = val[s + "thrust_factor"], val[s + "propellant_mass_factor"]
-        thrust.append(val[s + "thrust"] * val[s + "isp_factor"] * f_t)
-        burn.append(val[s + "burn_time"] * val[s + "burn_time_factor"] / f_t)
+        f_tb = val[s + "burn_time_factor"]
+        thrust.append(val[s + "thrust"] * val[s + "isp_factor"] * f_mp * f_t / f_tb)
+        burn.append(val[s + "burn_time"] * f_tb / f_t)
         gross.append(m_g + (val[s + "inert_mass_factor"] - 1.0) * (m_g - m_p) + (f_mp - 1.0) * m_p)
         prop.append(m_p * f_mp)
     return np.array(gross), np.array(prop), np.array(thrust), np.array(burn)

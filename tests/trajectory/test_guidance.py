@@ -267,6 +267,35 @@ def test_the_stage2_steering_stays_within_the_normal_load_limit(optimum):
     assert total.max() <= 0.2 * 1.05 and total[-1] <= 0.2 + 1e-6, total
 
 
+def test_the_stage2_cap_leaves_the_load_limit_to_hold_down_an_over_performing_first_stage():
+    """A guided design whose stage-2 steering works near 10 deg (a reliability-based
+    design's, ``data/guided_sora_design.json``) with +3 % stage-1 thrust (3 sigma): the
+    steering must pitch down past 10 deg to hold the apogee. With the default cap
+    (20 deg) it does, within the normal-load limit, and the orbit lands in the band; with
+    the earlier default of 10 deg the cap, not the load, binds and the orbit misses it
+    (about 534 x 666 km)."""
+    from slv_mdao.data.earth import G0
+    from slv_mdao.testing import CASES_DIR
+
+    data = json.loads((Path(__file__).parent / "data" / "guided_sora_design.json").read_text())
+    prob = problem_at(load_case(CASES_DIR / "paper_guided_600km.toml"), data["design"])
+    comp = prob.model.trajectory.flight
+    design = (trajectory_inputs(prob), {k: comp.options[k] for k in KERNEL_OPTIONS})
+    assert GUIDANCE_DEFAULTS["stage2_alpha_limit"] == 20.0
+    out, ts, hp, ha, band = _fly(design, CLOSED, stage1_thrust_factor=1.03)
+    s2 = ts["phase"] == 4
+    assert band, (hp, ha)
+    alpha = np.radians(ts["alpha"][s2])
+    assert np.degrees(np.abs(alpha).max()) > 10.5
+    thrust_load = np.abs(ts["thrust"][s2] * np.sin(alpha) / (ts["mass"][s2] * G0))
+    assert thrust_load.max() <= GUIDANCE_DEFAULTS["kick_normal_load"] + 1e-9
+    assert out["max_normal_load_factor"] < 2.0  # C4, lift included
+    capped = {**CLOSED, "stage2_alpha_limit": 10.0}
+    out10, ts10, hp10, ha10, band10 = _fly(design, capped, stage1_thrust_factor=1.03)
+    assert not band10 and ha10 > TARGET + ACCURACY_DEFAULTS["other_apse"], (hp10, ha10)
+    assert np.abs(ts10["alpha"][ts10["phase"] == 4]).max() == pytest.approx(10.0, abs=1e-6)
+
+
 def test_a_motor_short_of_the_target_falls_back_and_never_crashes(optimum):
     """-5 % stage-3 Isp: the energy cannot be reached; the kick flies 'level', no crash."""
     out, _, hp, ha, band = _fly(optimum, CLOSED, stage3_isp_factor=0.95)

@@ -82,6 +82,49 @@ def test_vacuum_no_gravity_burnout_speed_is_tsiolkovsky(fairing):
     assert out["status"] == 0.0
 
 
+def test_dispersed_motors_keep_their_specific_impulse():
+    # Every stage dispersion but the specific impulse's (thrust level, burn time, flown
+    # propellant and inert mass) leaves the delivered I_sp = T / (mdot g0) as it is: in
+    # vacuum without gravity each stage adds c ln(m_ign / m_bo) with the nominal exhaust
+    # speed c = T t_b / m_p times f_isp, over the flown masses (Tsiolkovsky).
+    rng = np.random.default_rng(7)
+    inp = table6_inputs(alpha_max=0.0)
+    factors = {}
+    for i in (1, 2, 3):
+        for name in ("thrust", "burn_time", "propellant_mass", "inert_mass", "isp"):
+            factors[f"stage{i}_{name}_factor"] = 1.0 + rng.uniform(-0.03, 0.03)
+    out, _ = simulate(
+        {**inp, **factors},
+        atmosphere="vacuum",
+        gravity="none",
+        kick_steering="zero_alpha",
+        fairing_jettison="stage2_separation",
+    )
+    flown = dict(inp)
+    for i in (1, 2, 3):
+        f_i, f_mp = (
+            factors[f"stage{i}_inert_mass_factor"],
+            factors[f"stage{i}_propellant_mass_factor"],
+        )
+        m_g, m_p = _stage(inp, i, "gross_mass"), _stage(inp, i, "propellant_mass")
+        flown[f"stage{i}_gross_mass"] = m_g + (f_i - 1.0) * (m_g - m_p) + (f_mp - 1.0) * m_p
+        flown[f"stage{i}_propellant_mass"] = m_p * f_mp
+    dv = 0.0
+    for i, (m_ign, m_bo) in enumerate(_ideal_burnouts(flown, "stage2_separation"), start=1):
+        c = (
+            _stage(inp, i, "thrust")
+            * _stage(inp, i, "burn_time")
+            / _stage(inp, i, "propellant_mass")
+        )
+        dv += c * factors[f"stage{i}_isp_factor"] * np.log(m_ign / m_bo)
+    assert out["final_velocity"] == pytest.approx(dv, rel=1e-7)
+    # a burn-time factor at constant total impulse is the reciprocal thrust-level factor
+    a, _ = simulate(table6_inputs(stage3_burn_time_factor=1.02))
+    b, _ = simulate(table6_inputs(stage3_thrust_factor=1.0 / 1.02))
+    assert a["final_velocity"] == pytest.approx(b["final_velocity"], rel=1e-12)
+    assert a["final_altitude"] == pytest.approx(b["final_altitude"], rel=1e-12)
+
+
 def test_coast_phases_conserve_energy_and_angular_momentum():
     _, ts = simulate(table6_inputs(), atmosphere="vacuum", gravity="inverse_square", record=True)
     for phase in (3, 5):

@@ -170,11 +170,11 @@ def test_the_group_differentiates_the_shifted_flights(guided):
             assert float(totals[of, wrt][0, 0]) == pytest.approx(central, rel=2e-3, abs=1e-6)
 
 
-#: points far enough out for the certified design's guided flight to leave the band (its
-#: other apse 200-400 km low), so that the trim stage has work to do
+#: points far enough out (a specific impulse short in the upper stages) for the certified
+#: design's guided flight to leave the band low, so that the trim stage has work to do
 TRIM_POINTS = {
-    "insertion_apse_low": {"stage2_burn_time": -2.0, "stage1_thrust": -2.0},
-    "other_apse_low": {"stage2_burn_time": -3.0, "stage1_thrust": -3.0},
+    "insertion_apse_low": {"stage2_isp": -2.0, "stage3_isp": -2.0, "stage1_thrust": -2.0},
+    "other_apse_low": {"stage2_isp": -3.0, "stage3_isp": -3.0, "stage1_thrust": -3.0},
 }
 
 
