@@ -66,7 +66,6 @@ def cycles_so_far(out: Path) -> dict:
     """
     import math
 
-    import numpy as np
     import tomllib
 
     from slv_mdao.names import (
@@ -77,7 +76,7 @@ def cycles_so_far(out: Path) -> dict:
         RESULT_FILE,
     )
     from slv_mdao.optimization.dispersions import read_samples
-    from slv_mdao.optimization.reliability import fit_modes, mode_failures
+    from slv_mdao.optimization.reliability import calibration_summary
 
     rows, k, samples = [], 0, 0
     while (folder := out / RELIABILITY_CYCLE_DIR.format(k=k)).is_dir():
@@ -99,9 +98,6 @@ def cycles_so_far(out: Path) -> dict:
             d = json.loads(disp.read_text())
             table = read_samples(cal)
             samples = len(table["status"])
-            target = float(case.mission["orbit_altitude"])
-            fails = mode_failures(table, target, case.accuracy)
-            fits = fit_modes(table, case.dispersions)
             row.update(
                 motors=[best["design"]["stage1_motor"], best["design"]["stage2_motor"]],
                 gross_mass_kg=best["gross_mass_kg"],
@@ -109,10 +105,7 @@ def cycles_so_far(out: Path) -> dict:
                     "probability_within_band": d["probability_within_accuracy_band"],
                     "wilson95": d["probability_within_accuracy_band_95ci"],
                 },
-                calibration={
-                    "mode_failures": {m: int(np.sum(f)) for m, f in fails.items()},
-                    "fit_r2": {a: fits[a]["r2"] for a in fits},
-                },
+                calibration=calibration_summary(case, table)[0],
             )
         rows.append(row)
         k += 1

@@ -150,6 +150,30 @@ def fit_modes(table: dict[str, np.ndarray], sigmas: dict[str, float]) -> dict[st
     return fits
 
 
+def calibration_summary(
+    case: Case, table: dict[str, np.ndarray]
+) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    """A cycle's calibration flights judged and fitted: the summary and the fits.
+
+    The summary (``reliability.json``'s ``calibration`` of a cycle): each mode's failures
+    (:func:`mode_failures`), the flights within the band, and each apse's fit quality
+    (:func:`fit_modes`: R2, residual and the gradient's norm, m per standard deviation).
+    """
+    target = float(case.mission["orbit_altitude"])
+    fails = mode_failures(table, target, case.accuracy)
+    fits = fit_modes(table, case.dispersions)
+    summary = {
+        "mode_failures": {m: int(np.sum(f)) for m, f in fails.items()},
+        "within_band": int(np.sum(band_hits(table, case.accuracy, target))),
+        "fit_r2": {a: fits[a]["r2"] for a in fits},
+        "fit_residual_m": {a: fits[a]["residual_m"] for a in fits},
+        "fit_gradient_norm_m": {
+            a: math.sqrt(sum(c * c for c in fits[a]["gradient"].values())) for a in fits
+        },
+    }
+    return summary, fits
+
+
 def shifted_points(
     fits: dict[str, dict[str, Any]], betas: dict[str, float]
 ) -> dict[str, dict[str, float]]:
@@ -439,18 +463,8 @@ def optimize_reliable(
             )
         _, design = read_best_design(folder)
         table = _assess(case, design, folder, calibration_samples, CALIBRATION_SEED)
-        fails = mode_failures(table, target, case.accuracy)
-        counts = {m: int(np.sum(f)) for m, f in fails.items()}
-        fits = fit_modes(table, case.dispersions)
-        row["calibration"] = {
-            "mode_failures": counts,
-            "within_band": int(np.sum(band_hits(table, case.accuracy, target))),
-            "fit_r2": {a: fits[a]["r2"] for a in fits},
-            "fit_residual_m": {a: fits[a]["residual_m"] for a in fits},
-            "fit_gradient_norm_m": {
-                a: math.sqrt(sum(c * c for c in fits[a]["gradient"].values())) for a in fits
-            },
-        }
+        row["calibration"], fits = calibration_summary(case, table)
+        counts = row["calibration"]["mode_failures"]
         cycles.append(row)
         if k > 0 and row["verification"]["accepted"]:
             accepted_row = row
