@@ -46,9 +46,11 @@ def closed_loop_case(folder: Path, normal_load: float | None = None):
 
     if normal_load is None:
         return load_case(GUIDED)
-    text = GUIDED.read_text().replace(
-        "kick_normal_load = 1.8 ", f"kick_normal_load = {normal_load!r} ", 1
-    )
+    mode = 'mode = "closed_loop"'
+    text = GUIDED.read_text()
+    if mode not in text:
+        raise SystemExit(f"{GUIDED} has no '{mode}' line to add kick_normal_load after")
+    text = text.replace(mode, f"{mode}\nkick_normal_load = {normal_load!r}", 1)
     path = folder / f"guided_{normal_load}.toml"
     path.write_text(text)
     return load_case(path)

@@ -63,8 +63,14 @@ GUIDANCE_FIELDS: dict[str, tuple[float, Range]] = {
             "time (0 at the apogee, 0.5 the burn centred on it)",
         ),
     ),
+    # 1 % under the paper's C4 limit (n_y <= 2): the laws hold the thrust's normal load
+    # T sin(alpha) / (m g0) of the flown motor at every instant, and what C4 adds to it
+    # above the stage-2 burn is the lift of the thin upper atmosphere (a few millionths of
+    # the limit at stage-2 burnout, 148 km). The margin the limit had first (1.8) bought
+    # nothing in vacuum and cost the kick about a fifth of the excess impulse it can spend
+    # (docs/uncertainty.md, "Open loop against closed loop").
     "kick_normal_load": (
-        1.8,
+        1.98,
         Range(
             0.0,
             20.0,

@@ -220,11 +220,11 @@ def test_energy_management_spends_an_excess_impulse(optimum):
 
 
 def test_an_excess_beyond_the_steering_limit_goes_into_the_other_apse(optimum):
-    """+2 % stage-3 specific impulse: more than the load-limited steering can spend; the
+    """+3 % stage-3 specific impulse: more than the load-limited steering can spend; the
     kick wastes what it can at the load limit, still ends level, and the rest of the
     excess raises the other apse (less than open loop)."""
-    _, _, _, ha_ol, _ = _fly(optimum, None, stage3_isp_factor=1.02)
-    out, _, hp, ha, band = _fly(optimum, CLOSED, stage3_isp_factor=1.02)
+    _, _, _, ha_ol, _ = _fly(optimum, None, stage3_isp_factor=1.03)
+    out, _, hp, ha, band = _fly(optimum, CLOSED, stage3_isp_factor=1.03)
     assert out["status"] == 0 and abs(out["final_flight_path_angle"]) < 1e-3
     assert out["max_normal_load_factor"] <= GUIDANCE_DEFAULTS["kick_normal_load"] + 1e-9
     assert abs(hp - TARGET) < ACCURACY_DEFAULTS["insertion_apse"]

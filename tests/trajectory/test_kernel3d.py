@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from slv_mdao.data.earth import MU_EARTH, OMEGA_EARTH, R_EARTH
+from slv_mdao.data.guidance import GUIDANCE_DEFAULTS
 from slv_mdao.testing import table6_inputs
 from slv_mdao.trajectory.kernel import GRAVITY_CODES, simulate
 from slv_mdao.trajectory.kernel3d import OUTPUT_NAMES_3D, coast, simulate3d
@@ -458,7 +459,7 @@ def test_guided_ignition_is_at_the_inertial_apogee_over_the_rotating_earth():
     # insertion band, the rest of the excess in the other apse (far less than open loop)
     open_out, _ = simulate3d(inp, **site)
     assert abs(out["final_altitude"] - 600e3) < 20e3
-    assert out["max_normal_load_factor"] <= 1.8 * 1.01 + 0.05
+    assert out["max_normal_load_factor"] <= GUIDANCE_DEFAULTS["kick_normal_load"] * 1.01 + 0.05
     apogee = _apogee(out)
     assert 700e3 < apogee < _apogee(open_out) - 500e3
 
