@@ -64,11 +64,12 @@ GUIDANCE_FIELDS: dict[str, tuple[float, Range]] = {
         ),
     ),
     # 1 % under the paper's C4 limit (n_y <= 2): the laws hold the thrust's normal load
-    # T sin(alpha) / (m g0) of the flown motor at every instant, and what C4 adds to it
-    # above the stage-2 burn is the lift of the thin upper atmosphere (a few millionths of
+    # T sin(alpha) / (m g0) of the flown motor at every instant, and all that C4 adds to it
+    # late in the stage-2 burn is the lift of the thin upper atmosphere (a few millionths of
     # the limit at stage-2 burnout, 148 km). The margin the limit had first (1.8) bought
-    # nothing in vacuum and cost the kick about a fifth of the excess impulse it can spend
-    # (docs/uncertainty.md, "Open loop against closed loop").
+    # nothing in vacuum and cost the kick a sixth of the excess impulse it can spend (the
+    # steering loss at the limit grows about as its square: (1.8 / 1.98)^2 = 0.83;
+    # docs/trajectory.md, "Closed-loop guidance").
     "kick_normal_load": (
         1.98,
         Range(

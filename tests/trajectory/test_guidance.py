@@ -231,6 +231,18 @@ def test_an_excess_beyond_the_steering_limit_goes_into_the_other_apse(optimum):
     assert TARGET + ACCURACY_DEFAULTS["other_apse"] < ha < ha_ol and not band
 
 
+def test_the_default_load_limit_spends_what_a_ten_percent_margin_could_not(optimum):
+    """+2 % stage-3 specific impulse (5 sigma): beyond what the kick spends under a normal
+    load of 1.8 (the other apse above the band), within what it spends 1 % under C4 (the
+    default, 1.98), without the normal load passing the default or C4's 2."""
+    *_, band_18 = _fly(optimum, {**CLOSED, "kick_normal_load": 1.8}, stage3_isp_factor=1.02)
+    out, _, hp, ha, band = _fly(optimum, CLOSED, stage3_isp_factor=1.02)
+    assert not band_18
+    assert band, (hp, ha)
+    assert GUIDANCE_DEFAULTS["kick_normal_load"] == 1.98
+    assert out["max_normal_load_factor"] <= GUIDANCE_DEFAULTS["kick_normal_load"] + 1e-9 < 2.0
+
+
 def test_a_motor_short_of_the_target_s_energy_flies_the_most_energy(optimum):
     """-3 % stage-3 Isp: short of the target's energy; the kick flies 'level' (the most
     energy, at zero flight-path angle), not the most waste: a safe orbit of about
