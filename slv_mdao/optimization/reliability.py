@@ -41,7 +41,9 @@ calibrated on the samples (``docs/uncertainty.md``, "Reliability-based design"):
    seed (``VERIFICATION_SEED``), never used to place a point: ``slv-mdao dispersions`` of
    the cycle's folder. The answer is accepted when the lower end of the 95 % Wilson
    interval of P(within the band) is at least ``P``; else the next cycle, up to
-   ``MAX_CYCLES``; a run that does not get there says so.
+   ``MAX_CYCLES``; a run that does not get there says so. Cycle 0 counts too: the robust
+   problem is the deterministic one with one more constraint, so a deterministic optimum
+   that verifies is the robust answer, at no mass penalty.
 
 The summary, ``reliability.json`` in the output folder, holds every cycle (points, indices,
 fit quality, gross mass, verification) and the deterministic and the accepted (or last)
@@ -466,7 +468,9 @@ def optimize_reliable(
         row["calibration"], fits = calibration_summary(case, table)
         counts = row["calibration"]["mode_failures"]
         cycles.append(row)
-        if k > 0 and row["verification"]["accepted"]:
+        # the deterministic optimum bounds the robust one from below (the same constraints
+        # and one more): if it verifies, it is the answer
+        if row["verification"]["accepted"]:
             accepted_row = row
             break
         if level >= 1.0:  # at the full indices: calibrate them on the samples
@@ -532,6 +536,11 @@ def format_reliability(summary: dict[str, Any]) -> str:
     if summary.get("mass_penalty") is not None:
         lines.append(f"  mass penalty {100 * summary['mass_penalty']:+.1f} %")
     rob = summary.get("robust")
+    if summary["accepted"] and rob and rob.get("cycle") == 0:
+        lines.append(
+            "  the deterministic optimum itself lands in the band with P: no robust cycle "
+            "is needed (it bounds the robust optimum's objective from below)"
+        )
     if rob and rob.get("active_constraints"):
         lines.append("  on their bounds: " + ", ".join(rob["active_constraints"]))
     lines.append(

@@ -139,6 +139,31 @@ def test_the_verdict_follows_the_last_verification(small_run):
     assert "deterministic (cycle-0)" in text
 
 
+def test_a_deterministic_optimum_that_verifies_is_the_answer(tmp_path):
+    """The robust problem is the deterministic one with one more constraint: a cycle-0
+    optimum whose verification reaches P ends the run there, at no mass penalty."""
+    case = load_case(CASES / "paper_guided_600km.toml").with_settings(
+        pop_size=40, generations=25, evidence="none"
+    )
+    summary = optimize_reliable(
+        case,
+        0.05,
+        tmp_path / "run",
+        max_cycles=2,
+        calibration_samples=60,
+        verification_samples=100,
+        progress=False,
+        check_budget=False,
+    )
+    det = summary["deterministic"]
+    assert det["verification"]["wilson95"][0] >= 0.05
+    assert summary["accepted"] and len(summary["cycles"]) == 1
+    assert summary["robust"] == det and summary["mass_penalty"] == 0.0
+    assert not (tmp_path / "run" / "cycle-1").exists()
+    text = format_reliability(summary)
+    assert "no robust cycle is needed" in text and "NOT accepted" not in text
+
+
 def test_the_continuation_step_stays_halved_after_an_infeasible_cycle():
     from slv_mdao.data.reliability import LEVEL_STEP, MIN_LEVEL_STEP
     from slv_mdao.optimization.reliability import next_level
