@@ -2,7 +2,7 @@
 
 For each rotating-Earth case (Alcântara due east, the sun-synchronous orbit from
 Vandenberg) and each of :data:`RUNS` (open loop, closed loop, closed loop with a trim stage
-of 120 m/s, the budget of docs/uncertainty.md "A trim stage"), runs the case's own search
+of 150 m/s, the budget of docs/uncertainty.md "A trim stage"), runs the case's own search
 (``slv-mdao optimize CASE --set guidance.mode=MODE``; with a trim stage, of a copy of the
 case with ``[trim] delta_v``) and ``slv-mdao dispersions`` of its optimum (2,000 flights,
 seed 2), then prints one Markdown row per run: motors, gross mass, the nominal injection
@@ -29,7 +29,7 @@ CASES = {
     "sso": ROOT / "cases" / "sso_600km_midlatitude.toml",
 }
 #: (guidance mode, trim-stage budget in m/s, 0: none) of each run
-RUNS = (("open_loop", 0.0), ("closed_loop", 0.0), ("closed_loop", 120.0))
+RUNS = (("open_loop", 0.0), ("closed_loop", 0.0), ("closed_loop", 150.0))
 SAMPLES, SEED = 2000, 2
 
 
