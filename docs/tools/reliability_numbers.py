@@ -62,7 +62,8 @@ def cycles_so_far(out: Path) -> dict:
     distance from the mean), optimum (``result.json``), verification
     (``dispersions.json``) and calibration (``calibration.csv``, judged and fitted as the
     run does). A cycle folder with a result but no verification had no feasible design;
-    the last folder without a result is the cycle still running and is left out.
+    the last folder without a result, or with the result of a search stopped part-way
+    (``"status": "interrupted"``), is the cycle still running or stopped, and is left out.
     """
     import math
 
@@ -89,7 +90,10 @@ def cycles_so_far(out: Path) -> dict:
             {m: math.sqrt(sum(v * v for v in p.values())) for m, p in pts.items()} if pts else None
         )
         row = {"cycle": k, "betas": betas, "verification": None}
-        best = json.loads((folder / RESULT_FILE).read_text()).get("best")
+        result = json.loads((folder / RESULT_FILE).read_text())
+        if result.get("status") == "interrupted":
+            break  # stopped in its search (Ctrl-C, a kill): not a cycle's answer
+        best = result.get("best")
         disp = folder / DISPERSIONS_FILE
         cal = folder / RELIABILITY_CALIBRATION_FILE
         if best and best.get("feasible", True) and not cal.exists():
