@@ -443,11 +443,13 @@ def test_a_reliability_study_makes_each_point_a_reliability_based_design(tmp_pat
     from slv_mdao.optimization import reliability
     from slv_mdao.optimization.study import point_best_design, run_study
 
+    # 30 verification flights cannot give a Wilson lower bound of 0.9 (30 of 30: 0.887), so
+    # the deterministic cycle is never accepted and the robust one always runs
     small = functools.partial(
         reliability.optimize_reliable,
         max_cycles=1,
         calibration_samples=200,
-        verification_samples=200,
+        verification_samples=30,
     )
     monkeypatch.setattr(reliability, "optimize_reliable", small)
     guided = PAPER_CASE.parent / "paper_guided_600km.toml"

@@ -253,10 +253,18 @@ def _candidates(tmp_path, case_file, stage1, stage2, guided=False):
     return parse_case(doc, str(tmp_path / case_file))
 
 
+#: Verification flights of :func:`_one_cycle`: too few for a Wilson lower bound of 0.9 (30
+#: of 30 give 0.887), so that its deterministic cycle is never accepted and its robust one
+#: always runs.
+ONE_CYCLE_VERIFICATION = 30
+
+
 def _one_cycle(case, out, maxiter):
-    """``enumerate --reliability 0.9`` for one robust cycle (one start, 200 flights)."""
+    """``enumerate --reliability 0.9`` for one robust cycle (one start, 200 calibration
+    flights, :data:`ONE_CYCLE_VERIFICATION` verification flights)."""
     from slv_mdao.optimization.reliability import search_by_enumerate
 
+    assert wilson_interval(ONE_CYCLE_VERIFICATION, ONE_CYCLE_VERIFICATION)[0] < 0.9
     search = search_by_enumerate(
         workers=1, progress=False, seed=1, n_starts=1, maxiter=maxiter, ga_budget=0
     )
@@ -267,7 +275,7 @@ def _one_cycle(case, out, maxiter):
         search=search,
         max_cycles=1,
         calibration_samples=200,
-        verification_samples=200,
+        verification_samples=ONE_CYCLE_VERIFICATION,
         progress=False,
     )
 
@@ -293,7 +301,7 @@ def test_enumerate_reliability_cycles_certificates(tmp_path):
         _, design = read_best_design(folder)  # what the verification dispersed
         assert design == cert["best"]["design"]
         disp = json.loads((folder / "dispersions.json").read_text())
-        assert disp["samples"] == 200 and disp["seed"] == VERIFICATION_SEED
+        assert disp["samples"] == ONE_CYCLE_VERIFICATION and disp["seed"] == VERIFICATION_SEED
     robust = load_case(out / "cycle-1" / "case.toml")
     assert robust.reliability["points"] == summary["cycles"][1]["points"]
     assert [n for n in robust.constraint_names if n.startswith("b")]  # B1-B4 imposed
@@ -318,7 +326,7 @@ def test_reliability_cycles_over_the_rotating_earth(tmp_path):
     assert [c["run_dir"] for c in summary["cycles"]] == ["cycle-0", "cycle-1"]
     for row in summary["cycles"]:
         disp = json.loads((out / row["run_dir"] / "dispersions.json").read_text())
-        assert disp["samples"] == 200 and disp["guidance"] == "closed_loop"
+        assert disp["samples"] == ONE_CYCLE_VERIFICATION and disp["guidance"] == "closed_loop"
         assert "inclination_deg" in disp["injection"]  # a 3-D flight
         if row["motors"] is not None:
             assert row["motors"] == [13, 23]
