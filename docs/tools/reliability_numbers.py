@@ -67,8 +67,6 @@ def cycles_so_far(out: Path) -> dict:
     """
     import math
 
-    import tomllib
-
     from slv_mdao.names import (
         CASE_FILE,
         DISPERSIONS_FILE,
@@ -84,8 +82,7 @@ def cycles_so_far(out: Path) -> dict:
         if not (folder / RESULT_FILE).exists():
             break
         case = load_case(folder / CASE_FILE)
-        raw = tomllib.loads((folder / CASE_FILE).read_text())
-        pts = raw.get("reliability", {}).get("points")
+        pts = case.reliability.get("points")
         betas = (
             {m: math.sqrt(sum(v * v for v in p.values())) for m, p in pts.items()} if pts else None
         )
