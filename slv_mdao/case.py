@@ -51,6 +51,7 @@ from slv_mdao.data.guidance import (
     GUIDANCE_INTEGER_FIELDS,
     GUIDANCE_MODE_OVERRIDE,
     GUIDANCE_MODES,
+    GUIDANCE_PREFIX,
 )
 from slv_mdao.data.materials import (
     DEFAULT_MATERIALS,
@@ -333,7 +334,8 @@ class Case:
         ``NAME`` is a design variable (its initial value, within its bounds),
         ``stage1_motor``/``stage2_motor`` (a candidate's catalog id), a ``[mission]`` field
         (``orbit_altitude``: the mission's targets follow; ``targets``), ``guidance.mode``
-        (:data:`GUIDANCE_MODE_OVERRIDE`: the case flown open or closed loop), a
+        (:data:`GUIDANCE_MODE_OVERRIDE`: the case flown open or closed loop), a numeric
+        ``[guidance]`` field (``guidance.energy_reserve``, ``guidance.kick_normal_load``), a
         ``[constraints]`` limit, or
         any parameter of the model (a free input such as ``safety_factor``, checked against
         its valid range as in ``[parameters]``; unknown names are reported when the problem
@@ -367,6 +369,16 @@ class Case:
             if text not in GUIDANCE_MODES:
                 raise InputError("command line", fld, text, f"must be one of {GUIDANCE_MODES}")
             doc.setdefault("guidance", {})["mode"] = text
+        elif name.removeprefix(GUIDANCE_PREFIX) in GUIDANCE_FIELDS and name.startswith(
+            GUIDANCE_PREFIX
+        ):
+            key = name.removeprefix(GUIDANCE_PREFIX)
+            try:
+                val = int(text) if key in GUIDANCE_INTEGER_FIELDS else float(text)
+            except ValueError:
+                what = "an integer" if key in GUIDANCE_INTEGER_FIELDS else "a number"
+                raise InputError("command line", fld, text, f"not {what}") from None
+            doc.setdefault("guidance", {})[key] = val
         else:
             try:
                 val = float(text)
@@ -692,6 +704,7 @@ def parse_case(
     variables = _parse_variables(source, top.get("variables"))
     corridor = _parse_range(source, top.get("range", None), "site" in data)
     reliability = _parse_reliability(source, top.get("reliability", None))
+    guidance = _parse_guidance(source, top.get("guidance", {}))
     constraints, limit_sources, active = _parse_constraints(
         source,
         top.get("constraints"),
@@ -700,6 +713,7 @@ def parse_case(
         corridor,
         tuple(m for m in MODES_BY_NAME if m in reliability.get("points", {})),
         accuracy,
+        guidance["energy_reserve"] if guidance["mode"] == "closed_loop" else None,
     )
     objective = _parse_objective(source, top.get("objective", {"name": "gross_mass"}), allow_import)
     model = _parse_model(source, top.get("model", {}))
@@ -708,7 +722,6 @@ def parse_case(
     paper = _parse_paper_reference(source, top.get("paper_reference", {}), catalog)
     site = _parse_site(source, top.get("site", None), mission, model, "site" in data)
     dispersions = _parse_dispersions(source, top.get("dispersions", {}))
-    guidance = _parse_guidance(source, top.get("guidance", {}))
     trim = _parse_trim(source, top.get("trim", None))
     top.finish()
     return Case(
@@ -1350,6 +1363,7 @@ def _parse_constraints(
     corridor: dict[str, Any] | None = None,
     reliability_modes: tuple[str, ...] = (),
     accuracy: dict[str, float] | None = None,
+    energy_reserve: float | None = None,
 ):
     """Effective limits of the constraints that apply in the target mode.
 
@@ -1357,7 +1371,8 @@ def _parse_constraints(
     it; an explicit C1/C2 limit that differs from the mission's by more than
     ``MISSION_LIMIT_RTOL`` contradicts the mission, and an orbit box that excludes the
     target altitude does too. A limit of source 'range' comes from ``[range]`` the same
-    way. A limit of source 'case' is required.
+    way, and one of source 'guidance' from ``[guidance] energy_reserve`` (``energy_reserve``:
+    that of a closed-loop case, else None). A limit of source 'case' is required.
     """
     con_r = _Reader(source, table, "constraints")
     con_r.check_known(set(CONSTRAINT_LIMITS))
@@ -1371,6 +1386,7 @@ def _parse_constraints(
         corridor,
         reliability_modes,
         accuracy,
+        energy_reserve,
     )
     for key in con_r.table:
         if targets not in BY_LIMIT[key].modes:
@@ -1386,6 +1402,7 @@ def _parse_constraints(
     needs = {
         "range": "applies with a [range] that declares it (azimuth_band for R1, keepout for R2)",
         "reliability": "applies with the [reliability.points] table of its failure mode",
+        "guidance": 'applies with [guidance] mode = "closed_loop" and an energy_reserve above 0',
     }
     for key in con_r.table:
         if BY_LIMIT[key].source in needs and key not in derived:
@@ -1401,7 +1418,7 @@ def _parse_constraints(
         if c.limit in con_r.table:
             limits[c.limit] = con_r.number(c.limit, rng=c.limit_valid)
             sources[c.limit] = "case file"
-        elif c.source in ("mission", "range", "reliability"):
+        elif c.source in ("mission", "range", "reliability", "guidance"):
             limits[c.limit] = derived[c.limit]
             sources[c.limit] = c.source
             con_r.used.add(c.limit)

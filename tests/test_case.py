@@ -196,6 +196,8 @@ GUIDANCE_BAD = [
     ("[guidance]\nprediction_steps = 2.5\n", "guidance.prediction_steps", "an integer"),
     ("[guidance]\nprediction_steps = 0\n", "guidance.prediction_steps", ">= 1"),
     ("[guidance]\nmodee = 1\n", "guidance.modee", "did you mean 'mode'"),
+    ("[guidance]\nenergy_reserve = -5.0\n", "guidance.energy_reserve", "not physical"),
+    ("[guidance]\nenergy_reserve = 1.0e5\n", "guidance.energy_reserve", "not physical"),
     (
         "[mission.accuracy]\ninsertion_apse = 0.0\n",
         "mission.accuracy.insertion_apse",
@@ -237,6 +239,35 @@ def test_guidance_and_accuracy_defaults_and_values(tmp_path, paper_case):
     # the effective case reads back the same
     again = load_case(write(tmp_path, case.to_toml()))
     assert again.guidance == case.guidance and again.accuracy == case.accuracy
+
+
+def test_a_closed_loop_case_keeps_the_kick_s_energy_reserves(tmp_path, paper_case):
+    """G1 and G2 apply to a closed-loop case, at [guidance] energy_reserve (its default, a
+    case's value, a [constraints] limit of one of them, --set); not in open loop, nor with
+    a reserve of 0."""
+    from slv_mdao.data.guidance import GUIDANCE_DEFAULTS
+
+    names = ("g1_kick_short_reserve", "g2_kick_excess_reserve")
+    limits = ("min_kick_short_reserve", "min_kick_excess_reserve")
+    assert not set(names) & set(paper_case.constraint_names)  # the paper's open loop
+    closed = load_case(write(tmp_path, TEXT + '\n[guidance]\nmode = "closed_loop"\n'))
+    assert set(names) <= set(closed.constraint_names)
+    default = GUIDANCE_DEFAULTS["energy_reserve"]
+    assert all(closed.constraints[k] == default and closed.limit_sources[k] == "guidance"
+               for k in limits)  # fmt: skip
+    own = TEXT + '\n[guidance]\nmode = "closed_loop"\nenergy_reserve = 40.0\n'
+    case = load_case(write(tmp_path, own)).with_overrides({"min_kick_excess_reserve": "70"})
+    assert case.constraints["min_kick_short_reserve"] == 40.0
+    assert case.constraints["min_kick_excess_reserve"] == 70.0
+    assert case.with_overrides({"guidance.energy_reserve": "55"}).constraints[limits[0]] == 55.0
+    none = closed.with_overrides({"guidance.energy_reserve": "0"})
+    assert not set(names) & set(none.constraint_names)
+    opened = closed.with_overrides({"guidance.mode": "open_loop"})
+    assert not set(names) & set(opened.constraint_names)
+    with pytest.raises(InputError, match="guidance.energy_reserve"):
+        closed.with_overrides({"guidance.energy_reserve": "lots"})
+    with pytest.raises(InputError, match='applies with \\[guidance\\] mode = "closed_loop"'):
+        paper_case.with_overrides({"min_kick_short_reserve": "50"})
 
 
 def test_trim_table_defaults_and_values(tmp_path, paper_case):

@@ -387,8 +387,9 @@ def _closed_loop_case():
 def test_the_accuracy_band_open_and_closed_loop(paper_case, tmp_path):
     """Zero sigmas: the open-loop optimum (615 x 682 km) lies outside the default band,
     its closed-loop flight inside; with dispersions the guided flight lands in the band
-    more often."""
-    case_cl = _closed_loop_case()
+    more often. The guidance alone: without the kick's energy reserves (G1, G2), which the
+    open-loop optimum was not designed for."""
+    case_cl = _closed_loop_case().with_overrides({"guidance.energy_reserve": "0"})
     runs = {}
     for name, case in (("open", paper_case), ("closed", case_cl)):
         folder = _run_folder(tmp_path / name, case)
@@ -435,3 +436,55 @@ def test_a_trim_stage_brings_the_flights_it_can_afford_into_the_band(tmp_path, m
     p_plain = runs["plain"]["probability_within_accuracy_band"]
     p_trim = runs["trim"]["probability_within_accuracy_band"]
     assert p_trim > p_plain, (p_plain, p_trim)
+
+
+#: Two designs of the guided paper case's optimum, both 12 + 23 at 22,190.3 kg: the search's
+#: pick without the kick's energy reserves (its kick spends the nominal excess at the load
+#: limit) and its pick with the default reserves (``slv-mdao optimize
+#: cases/paper_guided_600km.toml --set guidance.energy_reserve=0`` and without the --set).
+SPENT = {
+    "stage1_motor": 12, "stage2_motor": 23, "motor_length": 0.8, "motor_diameter": 0.8,
+    "chamber_pressure": 7173309.745996855, "exit_pressure": 7820.454093132091,
+    "grain_shape_coeff": 1.3205986977664506, "burn_rate": 0.006727647012346467,
+    "grain_density": 1668.4299198160143, "vertical_time": 3.0,
+    "pitchover_end_time": 18.518273333186684, "coast1_time": 4.734030602028691,
+    "coast2_time": 384.92973782650387, "alpha_max": 6.0, "maneuver_param": 0.3922762337693736,
+}  # fmt: skip
+RESERVED = {
+    "stage1_motor": 12, "stage2_motor": 23, "motor_length": 0.8000003557726371,
+    "motor_diameter": 0.8000016616978873, "chamber_pressure": 7463059.974020435,
+    "exit_pressure": 13280.68599733062, "grain_shape_coeff": 1.1565543524535415,
+    "burn_rate": 0.006496661783126541, "grain_density": 1664.6860410571203,
+    "vertical_time": 3.00397460451316, "pitchover_end_time": 19.338023072655186,
+    "coast1_time": 6.822411245666528, "coast2_time": 360.3852560039752,
+    "alpha_max": 5.841364412121127, "maneuver_param": 0.2866147193032211,
+}  # fmt: skip
+
+
+def test_the_energy_reserves_choose_the_equal_mass_design_that_lands_in_the_band(tmp_path):
+    """The guided optimum's mass is pinned (C3 fixes the stage 3's mass), and designs of that
+    mass differ in how they fly: the one whose kick spends its nominal excess at the load
+    limit has no excess reserve (G2 violated) and lands in the band far less often under the
+    same 300 dispersed flights than the one that keeps both reserves, at the same mass.
+    The flights spend the reserves: the samples' G1 and G2 keep the nominal margins."""
+    import io
+
+    from slv_mdao.model.results import json_safe, results_of
+    from slv_mdao.optimization.dispersions import fly_samples
+
+    case = _closed_loop_case()
+    out = {}
+    for name, design in (("spent", SPENT), ("reserved", RESERVED)):
+        best = json_safe(results_of(problem_at(case, design), case))
+        table = fly_samples(case, design, 300, 7, io.StringIO())
+        out[name] = (best, float(np.mean(accuracy_band_hits(case, table))), table)
+    spent, p_spent, _ = out["spent"]
+    reserved, p_reserved, table = out["reserved"]
+    assert spent["gross_mass_kg"] == pytest.approx(reserved["gross_mass_kg"], rel=1e-6)
+    assert spent["constraints"]["g2_kick_excess_reserve"] > 1.0  # the excess reserve < 0
+    assert reserved["feasible"]
+    assert min(reserved["trajectory"]["kick_short_reserve_m_s"],
+               reserved["trajectory"]["kick_excess_reserve_m_s"]) >= 100.0 - 1e-3  # fmt: skip
+    assert p_spent < 0.75 and p_reserved > 0.95, (p_spent, p_reserved)
+    for g in ("g1_kick_short_reserve", "g2_kick_excess_reserve"):
+        np.testing.assert_array_equal(table[g], reserved["constraints"][g])

@@ -10,7 +10,8 @@ orbit, P(within the accuracy band) with its 95 % Wilson interval, P(safe orbit),
 the flights outside the band left it (the insertion apse outside its band, the other apse
 below or above its band, the inclination outside its band; a flight may count in several).
 
-Usage: ``python docs/tools/site_guidance_numbers.py [--cases alcantara,sso] [--out DIR]``
+Usage: ``python docs/tools/site_guidance_numbers.py [--cases alcantara,sso] [--out DIR]
+[--set NAME=VALUE ...]``
 (about 3-5 minutes a run on two cores; a run folder already finished is reused).
 """
 
@@ -41,8 +42,11 @@ def _cli(*argv: str) -> None:
         raise SystemExit(f"slv-mdao {' '.join(map(str, argv))}: exit {rc}")
 
 
-def run(name: str, mode: str, trim: float, out: Path) -> dict:
-    """Optimize and disperse case ``name`` flown with guidance ``mode`` and trim budget."""
+def run(name: str, mode: str, trim: float, out: Path, sets: tuple[str, ...] = ()) -> dict:
+    """Optimize and disperse case ``name`` flown with guidance ``mode`` and trim budget.
+
+    ``sets``: more ``--set NAME=VALUE`` overrides of the search (``guidance.energy_reserve=0``).
+    """
     folder = out / (f"{name}-{mode}" + (f"-trim{trim:g}" if trim else ""))
     case = CASES[name]
     if trim:  # the case with a [trim] table of that budget (the other fields' defaults)
@@ -51,7 +55,8 @@ def run(name: str, mode: str, trim: float, out: Path) -> dict:
         case.write_text(CASES[name].read_text() + f"\n[trim]\ndelta_v = {float(trim)!r}\n")
     if not (folder / "result.json").is_file():
         _cli(
-            "optimize", case, "--set", f"guidance.mode={mode}", "--out", folder,
+            "optimize", case, "--set", f"guidance.mode={mode}",
+            *(a for kv in sets for a in ("--set", kv)), "--out", folder,
             "--no-report", "--quiet", "--overwrite",
         )  # fmt: skip
     if not (folder / "dispersions.json").is_file():
@@ -118,9 +123,10 @@ def main() -> None:  # pragma: no cover - documentation helper
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES), help="case names, commas")
     ap.add_argument("--out", default="runs/site-guidance-numbers")
+    ap.add_argument("--set", action="append", default=[], help="NAME=VALUE of the search")
     args = ap.parse_args()
-    out = Path(args.out)
-    rows = [run(n, m, dv, out) for n in args.cases.split(",") for m, dv in RUNS]
+    out, sets = Path(args.out), tuple(args.set)
+    rows = [run(n, m, dv, out, sets) for n in args.cases.split(",") for m, dv in RUNS]
     print(
         "| case | guidance | trim (m/s) | motors | gross mass (kg) | nominal orbit (km, inc.) | "
         f"P(within band), {SAMPLES:,} flights, seed {SEED} (95 %) | P(safe orbit) | "

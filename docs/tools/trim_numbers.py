@@ -8,8 +8,8 @@ fields at their defaults, :mod:`slv_mdao.data.trim`), runs the case's own search
 per budget: motors, gross mass, the trim stage's mass, P(within the band) with its 95 %
 Wilson interval, P(safe orbit) and the budget the flights used.
 
-Usage: ``python docs/tools/trim_numbers.py [--budgets 0,60,150] [--out DIR]`` (about 2-4
-minutes a budget on two cores).
+Usage: ``python docs/tools/trim_numbers.py [--budgets 0,60,150] [--out DIR] [--set
+NAME=VALUE]`` (about 2-4 minutes a budget on two cores).
 """
 
 from __future__ import annotations
@@ -31,8 +31,11 @@ def _cli(*argv: str) -> None:
         raise SystemExit(f"slv-mdao {' '.join(map(str, argv))}: exit {rc}")
 
 
-def run_budget(delta_v: float, out: Path) -> dict:
-    """Optimize and disperse the guided paper case with a trim stage of ``delta_v`` (m/s)."""
+def run_budget(delta_v: float, out: Path, sets: tuple[str, ...] = ()) -> dict:
+    """Optimize and disperse the guided paper case with a trim stage of ``delta_v`` (m/s).
+
+    ``sets``: ``--set NAME=VALUE`` overrides of the search (``guidance.energy_reserve=0``).
+    """
     out.mkdir(parents=True, exist_ok=True)
     case = out / f"guided_trim_{delta_v:g}.toml"
     text = CASE.read_text()
@@ -40,7 +43,8 @@ def run_budget(delta_v: float, out: Path) -> dict:
         text += f"\n[trim]\ndelta_v = {float(delta_v)!r}\n"
     case.write_text(text)
     run = out / f"run-{delta_v:g}"
-    _cli("optimize", case, "--out", run, "--no-report", "--quiet", "--overwrite")
+    overrides = [a for kv in sets for a in ("--set", kv)]
+    _cli("optimize", case, *overrides, "--out", run, "--no-report", "--quiet", "--overwrite")
     _cli("dispersions", run, "--samples", SAMPLES, "--seed", SEED, "--overwrite")
     best = json.loads((run / "result.json").read_text())["best"]
     disp = json.loads((run / "dispersions.json").read_text())
@@ -71,8 +75,9 @@ def main() -> None:  # pragma: no cover - documentation helper
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--budgets", default="0,60,150", help="delta_v values (m/s), commas")
     ap.add_argument("--out", default="runs/trim-numbers")
+    ap.add_argument("--set", action="append", default=[], help="NAME=VALUE of the search")
     args = ap.parse_args()
-    rows = [run_budget(float(b), Path(args.out)) for b in args.budgets.split(",")]
+    rows = [run_budget(float(b), Path(args.out), tuple(args.set)) for b in args.budgets.split(",")]
     print(
         "| trim budget (m/s) | motors | gross mass (kg) | trim stage (kg) | P(within band), "
         f"{SAMPLES:,} flights, seed {SEED} (95 %) | P(safe orbit) | budget used, median / "

@@ -33,9 +33,15 @@ in the flight at the ``insertion_apse_high`` point, B2 at least ``h - insertion_
 the ``insertion_apse_low`` point, B3 and B4 the other apse within ``h +- other_apse`` at
 its two points (``h`` the target altitude, the half-widths of ``[mission.accuracy]``).
 
+Energy reserves of the guided kick (``[guidance] mode = "closed_loop"`` with an
+``energy_reserve`` above 0, both modes, :func:`slv_mdao.trajectory.guidance.kick_reserves`):
+G1 the speed the stage 3 could lack and the kick still reach the target's energy, G2 the
+speed it could have too much and the kick still spend it within its load limit, each at
+least ``energy_reserve``, predicted at the stage-3 ignition of the nominal flight.
+
 Normalized forms (``q`` the quantity, ``L`` the limit, ``R`` the reference quantity)::
 
-    ">="        g = (L - q) / L            C1, C2, C12, O1, R2, B2, B4
+    ">="        g = (L - q) / L            C1, C2, C12, O1, R2, B2, B4, G1, G2
     "<="        g = q / L - 1              C3-C6, C10, C11, C14, O3, B1, B3
     "|<=|"      g = (q / L)^2 - 1          C7, I1, R1 (two-sided, smooth)
     "<=ref"     g = (q - R) / R            C8 (D_2 <= D_1), C9 (m_2 <= m_1)
@@ -94,7 +100,9 @@ class ConstraintSpec:
         Where the limit comes from: ``'mission'`` (derived from ``[mission]``, an explicit
         ``[constraints]`` value overrides), ``'range'`` (derived from ``[range]``, the same
         way), ``'reliability'`` (derived from ``[reliability.points]`` and
-        ``[mission.accuracy]``, the same way), ``'case'`` (required in ``[constraints]``)
+        ``[mission.accuracy]``, the same way), ``'guidance'`` (derived from ``[guidance]
+        energy_reserve`` of a closed-loop case, the same way), ``'case'`` (required in
+        ``[constraints]``)
         or ``'catalog'`` (a comparison of the two catalog motors; no limit).
     modes : tuple of str
         Target modes in which the constraint applies.
@@ -418,6 +426,30 @@ CONSTRAINT_TABLE: tuple[ConstraintSpec, ...] = (
         )
         for i, mode in enumerate(FAILURE_MODES, start=1)
     ),
+    *(
+        ConstraintSpec(
+            f"G{i}",
+            f"g{i}_kick_{side}_reserve",
+            f"kick_{side}_reserve",
+            "m/s",
+            ">=",
+            f"kick's energy reserve ({what})",
+            f"min_kick_{side}_reserve",
+            "guidance",
+            limit_range=(0.1, 2000.0),
+            limit_reason=(
+                "speed reserve of the guided kick: > 0 (the normalized form divides by it), "
+                "below 2 km/s (a quarter of the orbital speed)"
+            ),
+            default=60.0,
+            display=("m/s", 1.0),
+            optional=True,
+        )
+        for i, (side, what) in enumerate(
+            (("short", "a motor short of impulse"), ("excess", "a motor with impulse to spare")),
+            start=1,
+        )
+    ),
     ConstraintSpec(
         "C8",
         "c08_diameter",
@@ -543,6 +575,16 @@ QUANTITY_INFO: dict[str, tuple[float, str | None, str]] = {
     "exit_diameter": (0.38, "m", "third-stage nozzle exit diameter"),
     "motor_diameter": (0.83, "m", "third-stage motor diameter"),
     "burn_time": (61.0, "s", "third-stage burn time"),
+    "kick_short_reserve": (
+        100.0,
+        "m/s",
+        "speed the stage 3 could lack and the guided kick still reach the target's energy",
+    ),
+    "kick_excess_reserve": (
+        100.0,
+        "m/s",
+        "speed the stage 3 could have too much and the guided kick still spend it",
+    ),
     **{
         mode.quantity: (
             600e3,
@@ -651,6 +693,7 @@ def mission_limits(
     corridor: Mapping[str, Any] | None = None,
     reliability_modes: tuple[str, ...] = (),
     accuracy: Mapping[str, float] | None = None,
+    energy_reserve: float | None = None,
 ) -> dict[str, float]:
     """The limits that a mission sets in target ``mode`` (``[constraints]`` may override).
 
@@ -678,6 +721,9 @@ def mission_limits(
         (``orbit_altitude`` plus or minus ``accuracy``'s half-width).
     accuracy : mapping or None
         ``[mission.accuracy]`` (needed with ``reliability_modes``).
+    energy_reserve : float or None
+        ``[guidance] energy_reserve`` (m/s) of a closed-loop case: G1's and G2's limit; None
+        or 0: no G1, G2.
 
     Returns
     -------
@@ -710,6 +756,8 @@ def mission_limits(
             m = _MODE_OF_QUANTITY[spec.quantity]
             if m.name in reliability_modes:
                 out[spec.limit] = orbit_altitude + m.side * accuracy[m.band_key]
+        if spec.source == "guidance" and energy_reserve:
+            out[spec.limit] = float(energy_reserve)
     return out
 
 

@@ -36,8 +36,10 @@ from slv_mdao.data.ranges import Range
 
 #: Guidance modes of ``[guidance] mode``.
 GUIDANCE_MODES = ("open_loop", "closed_loop")
-#: The ``--set`` name that flies a case open or closed loop (``--set guidance.mode=closed_loop``).
-GUIDANCE_MODE_OVERRIDE = "guidance.mode"
+#: The ``--set`` names of ``[guidance]``: the prefix (``--set guidance.energy_reserve=80``)
+#: and the one that flies a case open or closed loop (``--set guidance.mode=closed_loop``).
+GUIDANCE_PREFIX = "guidance."
+GUIDANCE_MODE_OVERRIDE = GUIDANCE_PREFIX + "mode"
 
 #: Numeric ``[guidance]`` fields: default and valid range.
 GUIDANCE_FIELDS: dict[str, tuple[float, Range]] = {
@@ -79,6 +81,22 @@ GUIDANCE_FIELDS: dict[str, tuple[float, Range]] = {
             "largest normal load factor T sin(alpha) / (m g0) the stage-3 steering may "
             "command (the paper's C4 limit is 2)",
             lo_open=True,
+        ),
+    ),
+    # the project's choice (docs/trajectory.md, "Energy reserves"): about three standard
+    # deviations of the spread the default dispersions give the speed the kick must make
+    # up or spend, 30-35 m/s at the paper's guided optimum (a flight-performance reserve
+    # sized to 3 sigma); reliability-based design (optimize --reliability) then sets what
+    # a required probability needs
+    "energy_reserve": (
+        100.0,
+        Range(
+            0.0,
+            2000.0,
+            "m/s",
+            "speed the guided kick must be able both to make up (a motor short of impulse) "
+            "and to spend (a motor with impulse to spare), predicted at stage-3 ignition "
+            "(the constraints G1, G2; 0: none)",
         ),
     ),
     "update_steps": (

@@ -103,6 +103,16 @@ def _trajectory_3d(prob: om.Problem, case: Case) -> dict[str, Any]:
     }
 
 
+def _kick_reserves(prob: om.Problem, case: Case) -> dict[str, float]:
+    """The guided kick's energy reserves at its ignition (a closed-loop case), m/s."""
+    if case.guidance_options() is None:
+        return {}
+    return {
+        "kick_short_reserve_m_s": _f(prob, "kick_short_reserve", "m/s"),
+        "kick_excess_reserve_m_s": _f(prob, "kick_excess_reserve", "m/s"),
+    }
+
+
 def limits_of(case: Case) -> dict[str, dict[str, Any]]:
     """The limits in force: ``[constraints]`` key -> value, units, source, constraint id."""
     out = {}
@@ -176,6 +186,7 @@ def results_of(prob: om.Problem, case: Case) -> dict[str, Any]:
             "final_mass_kg": f("final_mass", "kg"),
             "status": int(f("status")),
             **_trajectory_3d(prob, case),
+            **_kick_reserves(prob, case),
         },
         "orbit": orbit_of(prob),
         "limits": limits_of(case),

@@ -7,7 +7,8 @@ factor, ``sigma z`` for an offset, ``z`` standard normal from numpy's seeded
 with them. The vehicle itself (motor sizes, geometry, aerodynamic tables) is the nominal
 one: the dispersions are those of the flown hardware and atmosphere, so only the flight
 and what follows from it (the injection orbit and the flight's constraints) change; the
-design constraints (length, diameters, catalog comparisons) keep their nominal margins.
+design constraints (length, diameters, catalog comparisons, and the guided kick's energy
+reserves G1 and G2, which the dispersed flights spend) keep their nominal margins.
 
 Each sample is flown by the model's own trajectory component at the nominal trajectory
 inputs with the sample's dispersion inputs, then the injection orbit
@@ -178,11 +179,14 @@ class FlightSampler:
         self.plane_outputs = ("inclination", "raan", "inclination_error") if self.three_d else ()
         self.trim_outputs = TRIM_COLUMNS if case.trim else ()
         flown = set(self.flight_outputs) | set(ORBIT_OUTPUTS) | set(self.plane_outputs)
-        # the constraint component's own inputs (its units): quantities not flown, limits
+        # the constraint component's own inputs (its units): quantities not flown, limits,
+        # and the kick's energy reserves (G1, G2), which are the nominal design's: the
+        # dispersed flights spend them, as they do not change the vehicle's length
         self.fixed: dict[str, np.ndarray] = {}
         for c in self.specs:
             for name in (c.quantity, c.limit_name, c.reference):
-                if name is not None and name not in flown:
+                nominal_only = name == c.quantity and c.source == "guidance"
+                if name is not None and (name not in flown or nominal_only):
                     self.fixed[name] = np.asarray(prob.get_val(f"constraints.{name}")).copy()
         self.targets = tuple(c.output for c in self.specs if c.id in ORBIT_CONSTRAINT_IDS)
         #: the nominal vehicle's geometry of the dropped bodies (not dispersed)
@@ -243,7 +247,7 @@ class FlightSampler:
                 res["inclination_error"] = plane["inclination"] - self.target_inclination
             if self.trim_outputs:
                 res.update(self.trimmed(res))
-            values = {**self.fixed, **res}
+            values = {**res, **self.fixed}
             for c in self.specs:
                 res[c.output] = margin(
                     c,

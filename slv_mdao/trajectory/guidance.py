@@ -68,6 +68,15 @@ Three laws, each re-solved in flight from the current state:
    switch from one side of the holding attitude to the other, ``gamma_f = 0`` alone). A
    later solution that fails keeps the last law.
 
+4. **Energy reserves.** At the stage-3 ignition the kernels also predict the two ends of
+   what the kick can reach, 'level' (the most energy) and the most-waste law, and return
+   how far each is from the target's energy, as speeds (:func:`kick_reserves`): the
+   impulse the stage may lack, and the impulse it may have too much, for the kick still
+   to reach the target's energy. The constraints G1 and G2 (``[guidance]
+   energy_reserve``, :mod:`slv_mdao.data.constraints`) keep both above a reserve in the
+   deterministic design, the flight-performance reserve of a motor that burns to
+   depletion.
+
 Both kernels fly these laws through :func:`update_steering`: the 2-D kernel from its own
 state, the 3-D kernel over the rotating Earth (:mod:`slv_mdao.trajectory.kernel3d`) from the
 *inertial* speed and flight-path angle, which is what the vacuum two-body predictions need
@@ -535,6 +544,68 @@ def solve_kick_bracketed(
 
 #: The vector of an open-loop flight (the paper's programme).
 OPEN_LOOP = np.zeros(G_SIZE)
+#: Length of the steering array of :func:`steering_state`; where it holds the reserves.
+STEER_SIZE = 11
+STEER_SHORT_RESERVE = 9
+STEER_EXCESS_RESERVE = 10
+#: The reserves of a flight whose prediction is not finite (m/s): far short of any limit.
+RESERVE_PENALTY = -1.0e4
+
+
+@numba.njit(cache=True)
+def kick_reserves(
+    v: float,
+    gam: float,
+    r: float,
+    m: float,
+    thrust: float,
+    mdot: float,
+    n: int,
+    dt: float,
+    guidance: np.ndarray,
+) -> tuple[float, float]:
+    r"""The kick's energy reserves (m/s) at its ignition: how far its impulse may be off.
+
+    A solid kick motor cannot be throttled or shut down; the guided kick reaches the
+    target's energy by steering off the velocity (energy management, module docstring).
+    Between two laws of :func:`kick_alpha` lies everything it can reach: 'level' (all
+    ``p = 0``, the holding attitude: the most energy) and the most-waste law (``p0 = u P``,
+    ``p1 = -2 u P``, ``p2 = 0``, ``P`` = :data:`MOST_WASTE_P0`, ``u`` = +1 below the target
+    radius, -1 above: the attitude at the load limit, first toward the target radius and
+    then away from it). Each is predicted to burnout from the state at ignition
+    (:func:`predict_burn`, vacuum, the flown motor), and the reserves are the burnout
+    energies' distances from the target's, as speeds at the target orbit:
+
+    .. math::  \Delta V_{short} = rac{E_{level} - E_T}{V_T}, \qquad
+               \Delta V_{excess} = rac{E_T - E_{waste}}{V_T}, \qquad
+               E = rac{V_f^2}{2} - rac{\mu}{r_f}, \quad E_T = -rac{\mu}{2 a_T},
+               \quad V_T = \sqrt{\mu / a_T}
+
+    (``dE = V dV``: a burnout speed ``dV`` higher at the target orbit's speed ``V_T``
+    carries ``V_T dV`` more energy). ``Delta V_short`` is the speed the stage could lack
+    (a weak motor, a heavy stage, a low ignition state) and still be steered to the
+    target's energy, ``Delta V_excess`` the speed it could have too much and still spend
+    it within the load limit; a negative one is a target out of reach. They are the
+    flight-performance reserve of a motor that burns to depletion: a deterministic design
+    that keeps both above the dispersions' spread lands in the band (``docs/trajectory.md``,
+    "Energy reserves"). A prediction that is not finite gives :data:`RESERVE_PENALTY`.
+    """
+    a_t = guidance[G_TARGET_SMA]
+    e_t = -MU_EARTH / (2.0 * a_t)
+    v_t = np.sqrt(MU_EARTH / a_t)
+    t_go = n * dt
+    ny = guidance[G_NORMAL_LOAD]
+    up = 1.0 if r < guidance[G_TARGET_RADIUS] else -1.0
+    vf, gf, rf = predict_burn(v, gam, r, m, thrust, mdot, n, dt, 1, 0.0, 0.0, 0.0, t_go, ny)
+    short = (0.5 * vf * vf - MU_EARTH / rf - e_t) / v_t
+    p0 = up * MOST_WASTE_P0
+    vf, gf, rf = predict_burn(v, gam, r, m, thrust, mdot, n, dt, 1, p0, -2.0 * p0, 0.0, t_go, ny)
+    excess = (e_t - (0.5 * vf * vf - MU_EARTH / rf)) / v_t
+    if not np.isfinite(short):
+        short = RESERVE_PENALTY
+    if not np.isfinite(excess):
+        excess = RESERVE_PENALTY
+    return short, excess
 
 
 @numba.njit(cache=True)
@@ -543,10 +614,11 @@ def steering_state(guidance: np.ndarray, nav: np.ndarray) -> tuple[bool, np.ndar
 
     ``steer``: 0-1 and 4 the law's parameters, 2 its start time, 3 its time to go, 5 the
     normal-load limit, 6-8 the navigation errors added to the speed, flight-path angle and
-    radius the laws see (``nav``; zeros unless guided).
+    radius the laws see (``nav``; zeros unless guided), 9-10 the kick's energy reserves
+    at its ignition (:func:`kick_reserves`; zeros until then, and unless guided).
     """
     guided = guidance.shape[0] >= G_SIZE and guidance[G_MODE] == 1.0
-    steer = np.zeros(9)
+    steer = np.zeros(STEER_SIZE)
     steer[3] = 1.0
     steer[5] = guidance[G_NORMAL_LOAD] if guided else 0.0
     if guided:  # what the guidance's navigation adds to the true state
@@ -629,7 +701,9 @@ def update_steering(
     (``ph == 6``, unless it has fallen back on 'level': :func:`solve_kick`, its fallbacks,
     the law into ``law`` and ``steer``). ``nlaw`` is the number of conditions the kick
     still holds (3, 2 or 1), ``kick_level`` whether it flies 'level'; both are returned,
-    updated. The caller flies ``alpha_mode`` 2 ('level') once ``kick_level`` is set.
+    updated. The caller flies ``alpha_mode`` 2 ('level') once ``kick_level`` is set. At
+    the kick's ignition (``k == 0``) the kick's energy reserves (:func:`kick_reserves`)
+    go into ``steer[9:11]``.
     """
     upd = max(int(guidance[G_UPDATE_STEPS]), 1)
     if k >= n or k % upd != 0 or not (ph == 4 or (ph == 6 and not kick_level)):
@@ -654,6 +728,10 @@ def update_steering(
             guidance[G_NORMAL_LOAD],
         )
         return nlaw, kick_level
+    if k == 0:  # the kick's ignition: its energy reserves, over the whole burn
+        steer[STEER_SHORT_RESERVE], steer[STEER_EXCESS_RESERVE] = kick_reserves(
+            v, gam, r, m, thrust, mdot, npred, dtpred, guidance
+        )
     if n - k < 2:
         return nlaw, kick_level
     while True:
@@ -717,6 +795,11 @@ def update_steering(
     return nlaw, kick_level
 
 
+def is_guided(guidance: Mapping[str, Any] | None) -> bool:
+    """Whether a flight's ``guidance`` option flies the closed-loop laws."""
+    return bool(guidance) and guidance.get("mode", "open_loop") != "open_loop"
+
+
 def guidance_vector(guidance: Mapping[str, Any] | None) -> np.ndarray:
     """The kernel's guidance vector (layout ``G_*``) from a ``[guidance]`` mapping.
 
@@ -732,7 +815,7 @@ def guidance_vector(guidance: Mapping[str, Any] | None) -> np.ndarray:
     -------
     ndarray (G_SIZE,)
     """
-    if not guidance or guidance.get("mode", "open_loop") == "open_loop":
+    if not is_guided(guidance):
         return OPEN_LOOP
     mode = guidance["mode"]
     if mode not in GUIDANCE_MODES:

@@ -79,6 +79,8 @@ from slv_mdao.data.dispersions import DISPERSIONS
 from slv_mdao.data.earth import G0, MU_EARTH, R_EARTH
 from slv_mdao.trajectory.atmosphere import MODEL_CODES, properties
 from slv_mdao.trajectory.guidance import (
+    STEER_EXCESS_RESERVE,
+    STEER_SHORT_RESERVE,
     guidance_vector,
     ignition_coast,
     kick_alpha,
@@ -161,6 +163,14 @@ OUTPUT_NAMES = (
     "final_mass",
     "status",
 )
+#: Outputs of a guided flight only: the kick's energy reserves at its ignition
+#: (:func:`~slv_mdao.trajectory.guidance.kick_reserves`; 0 in open loop, and in a flight
+#: that does not reach the kick).
+RESERVE_OUTPUT_NAMES = ("kick_short_reserve", "kick_excess_reserve")
+#: Names and order of the kernel's output vector: the flight's, then the reserves.
+KERNEL_OUTPUT_NAMES = OUTPUT_NAMES + RESERVE_OUTPUT_NAMES
+N_OUTPUTS = len(KERNEL_OUTPUT_NAMES)
+STATUS_INDEX = OUTPUT_NAMES.index("status")
 
 #: Time-series columns that the kernels record in radians and the wrappers return in
 #: degrees (the 2-D kernel's three, then the 3-D kernel's).
@@ -472,8 +482,8 @@ def simulate_kernel(
 
     Returns
     -------
-    out : ndarray (13,)
-        Values in the order of ``OUTPUT_NAMES`` (SI, angles in degrees).
+    out : ndarray (N_OUTPUTS,)
+        Values in the order of ``KERNEL_OUTPUT_NAMES`` (SI, angles in degrees).
     ts : ndarray (n, 15)
         Time series at the start of every phase and after every step, columns
         ``TIMESERIES_NAMES`` (angles in radians).
@@ -673,7 +683,7 @@ def simulate_kernel(
                     x[j] += dt / 6.0 * (K[0, j] + 2.0 * K[1, j] + 2.0 * K[2, j] + K[3, j])
             t += dt
 
-    out = np.empty(13)
+    out = np.empty(N_OUTPUTS)
     out[0] = x[2]
     out[1] = x[0]
     out[2] = np.degrees(x[1])
@@ -695,6 +705,8 @@ def simulate_kernel(
         for j in range(12):
             out[j] = PENALTY[j]
     out[12] = status
+    out[13] = steer[STEER_SHORT_RESERVE]
+    out[14] = steer[STEER_EXCESS_RESERVE]
     return out, ts
 
 
@@ -989,7 +1001,7 @@ def simulate(
         bool(record),
         guidance_vector(guidance),
     )
-    outputs = dispersed_outputs(dict(zip(OUTPUT_NAMES, out.tolist(), strict=True)), inputs)
+    outputs = dispersed_outputs(dict(zip(KERNEL_OUTPUT_NAMES, out.tolist(), strict=True)), inputs)
     series = series_of(ts, inputs) if record else None
     return outputs, series
 
@@ -1145,8 +1157,8 @@ def simulate_kernel_batch(
 
     Returns
     -------
-    out : ndarray (n, 13)
-        Row ``i``: design ``i``'s outputs in the order of ``OUTPUT_NAMES``.
+    out : ndarray (n, N_OUTPUTS)
+        Row ``i``: design ``i``'s outputs in the order of ``KERNEL_OUTPUT_NAMES``.
     ts : ndarray (n, rows, 15)
         Design ``i``'s time series (``rows = 0`` unless ``record``).
     """
@@ -1154,7 +1166,7 @@ def simulate_kernel_batch(
     nrow = 0
     for k in range(7):
         nrow += max(steps[k], 1) + 1
-    out = np.empty((n, 13))
+    out = np.empty((n, N_OUTPUTS))
     ts = np.zeros((n, nrow if record else 0, 15))
     for i in numba.prange(n):
         o, s = simulate_kernel(
@@ -1231,7 +1243,7 @@ def simulate_batch(
         guidance_vector(guidance),
     )
     out[:, OUTPUT_NAMES.index("max_dynamic_pressure")] *= batch_density_factor(inputs, n_designs)
-    return {name: out[:, j].copy() for j, name in enumerate(OUTPUT_NAMES)}, ts
+    return {name: out[:, j].copy() for j, name in enumerate(KERNEL_OUTPUT_NAMES)}, ts
 
 
 def series_of(

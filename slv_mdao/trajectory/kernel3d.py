@@ -66,7 +66,7 @@ the site: ``h = h_site``, ``V = 0``, inertial speed ``omega r cos(phi)`` eastwar
 ``omega = 0``, ``phi = 0`` and ``A = 90 deg`` the equations are the 2-D kernel's
 (``sigma`` is its range angle).
 
-Outputs: the 2-D kernel's :data:`~slv_mdao.trajectory.kernel.OUTPUT_NAMES`, with
+Outputs: the 2-D kernel's :data:`~slv_mdao.trajectory.kernel.KERNEL_OUTPUT_NAMES`, with
 ``final_velocity`` and ``final_flight_path_angle`` the *inertial* speed and flight-path
 angle (what the orbit needs; they equal the relative ones when ``omega = 0``), then
 :data:`EXTRA_OUTPUT_NAMES`. The inertial velocity is ``V + omega x r``: in local
@@ -100,6 +100,8 @@ from slv_mdao.data.earth import (
 )
 from slv_mdao.trajectory.atmosphere import properties
 from slv_mdao.trajectory.guidance import (
+    STEER_EXCESS_RESERVE,
+    STEER_SHORT_RESERVE,
     guidance_vector,
     ignition_coast,
     kick_alpha,
@@ -111,7 +113,8 @@ from slv_mdao.trajectory.guidance import (
 from slv_mdao.trajectory.kernel import (
     DEFAULT_STEPS,
     H_DIVERGED,
-    OUTPUT_NAMES,
+    KERNEL_OUTPUT_NAMES,
+    N_OUTPUTS,
     PENALTY,
     ST_DIVERGED,
     ST_GROUND,
@@ -119,6 +122,7 @@ from slv_mdao.trajectory.kernel import (
     ST_MASS,
     ST_NAN,
     ST_STALL,
+    STATUS_INDEX,
     TIMESERIES_NAMES,
     V_DIVERGED,
     _bilinear,
@@ -136,7 +140,7 @@ from slv_mdao.trajectory.kernel import (
 from slv_mdao.trajectory.orbit import orbit_plane
 from slv_mdao.trajectory.pitch_program import pitch_program
 
-#: Outputs after the 2-D kernel's 13 (angles in degrees, speeds m/s).
+#: Outputs after the 2-D kernel's (angles in degrees, speeds m/s).
 EXTRA_OUTPUT_NAMES = (
     "final_relative_velocity",
     "final_relative_flight_path_angle",
@@ -147,7 +151,7 @@ EXTRA_OUTPUT_NAMES = (
     "final_inertial_longitude",
     "liftoff_inertial_velocity",
 )
-OUTPUT_NAMES_3D = OUTPUT_NAMES + EXTRA_OUTPUT_NAMES
+OUTPUT_NAMES_3D = KERNEL_OUTPUT_NAMES + EXTRA_OUTPUT_NAMES
 
 #: Columns of the recorded time series: the 2-D kernel's, then these.
 EXTRA_TIMESERIES_NAMES = (
@@ -851,25 +855,28 @@ def simulate_kernel3d(
     out[9] = liftoff_tw
     out[10] = stage3_tw
     out[11] = x[4]
-    out[13] = x[0]
-    out[14] = np.degrees(x[1])
-    out[15] = np.degrees(x[5])
-    out[16] = np.degrees(x[6])
-    out[17] = np.degrees(x[7])
-    out[18] = np.degrees(ai)
-    out[19] = np.degrees(x[6] + omega * t)
-    out[20] = liftoff_vi
+    out[13] = steer[STEER_SHORT_RESERVE]
+    out[14] = steer[STEER_EXCESS_RESERVE]
+    e = N_OUTPUTS  # the extra outputs, after the 2-D kernel's
+    out[e] = x[0]
+    out[e + 1] = np.degrees(x[1])
+    out[e + 2] = np.degrees(x[5])
+    out[e + 3] = np.degrees(x[6])
+    out[e + 4] = np.degrees(x[7])
+    out[e + 5] = np.degrees(ai)
+    out[e + 6] = np.degrees(x[6] + omega * t)
+    out[e + 7] = liftoff_vi
     finite = (status & ST_NAN) == 0
     for j in range(_NOUT):
-        if j != 12 and not np.isfinite(out[j]):
+        if j != STATUS_INDEX and not np.isfinite(out[j]):
             finite = False
     if not finite:
         status |= ST_NAN
         for j in range(12):
             out[j] = PENALTY[j]
-        for j in range(13, _NOUT):
+        for j in range(e, _NOUT):
             out[j] = 0.0
-    out[12] = status
+    out[STATUS_INDEX] = status
     return out, ts
 
 

@@ -20,6 +20,7 @@ from slv_mdao.adapter import exclude_from_check_partials
 from slv_mdao.aerodynamics.grids import DEFAULT_ALPHA_DEG, DEFAULT_MACH
 from slv_mdao.population import declare_n_designs, design_shape
 from slv_mdao.trajectory.atmosphere import MODEL_CODES
+from slv_mdao.trajectory.guidance import is_guided
 from slv_mdao.trajectory.impact import (
     GEOMETRY_INPUTS,
     corridor_measures,
@@ -69,6 +70,21 @@ _OUTPUTS: dict[str, tuple[str | None, str]] = {
     "stage3_thrust_to_weight": (None, "stage-3 thrust / (mass at stage-3 ignition g0)"),
     "final_mass": ("kg", "mass at the end (upper mass + stage-3 inert [+ fairing])"),
     "status": (None, "kernel status bit field (0 ok), as a float"),
+}
+
+#: Outputs of a closed-loop flight only (``guidance`` mode 'closed_loop'): the kick's
+#: energy reserves at its ignition (:func:`~slv_mdao.trajectory.guidance.kick_reserves`).
+_OUTPUTS_GUIDED: dict[str, tuple[str | None, str]] = {
+    "kick_short_reserve": (
+        "m/s",
+        "speed the stage 3 could lack and the guided kick still reach the target's energy "
+        "(predicted at ignition; negative: short of it)",
+    ),
+    "kick_excess_reserve": (
+        "m/s",
+        "speed the stage 3 could have too much and the kick still spend it within its load "
+        "limit (predicted at ignition; negative: beyond it)",
+    ),
 }
 
 #: Outputs of the 3-D flight only (``earth='rotating-3d'``).
@@ -360,6 +376,8 @@ class TrajectoryComp(om.ExplicitComponent):
 
     def _output_table(self) -> dict[str, tuple[str | None, str]]:
         table = dict(_OUTPUTS)
+        if is_guided(self.options["guidance"]):
+            table.update(_OUTPUTS_GUIDED)
         if self.options["earth"] == "rotating-3d":
             table.update(_OUTPUTS_3D)
         corridor = self.options["corridor"]

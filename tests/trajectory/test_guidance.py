@@ -243,6 +243,37 @@ def test_the_default_load_limit_spends_what_a_ten_percent_margin_could_not(optim
     assert out["max_normal_load_factor"] <= GUIDANCE_DEFAULTS["kick_normal_load"] + 1e-9 < 2.0
 
 
+def test_the_energy_reserves_are_the_impulse_the_kick_can_make_up_and_spend(optimum):
+    """The reserves predicted at ignition against flown flights: a stage-3 specific impulse
+    lower by 0.9 of the short reserve (as a speed of the stage's ideal burn,
+    ``Isp ln(m_ignition / m_final)``) still reaches the target's energy, 1.1 of it does
+    not; higher by 0.9 of the excess reserve is still spent, 1.3 of it is not (the flown
+    law, re-solved through the burn, wastes a little more than the predicted most-waste
+    law: the excess reserve errs on the safe side)."""
+    out, ts, hp, ha, _ = _fly(optimum, CLOSED)
+    short, excess = out["kick_short_reserve"], out["kick_excess_reserve"]
+    assert short > 10.0 and excess > 10.0, (short, excess)
+    inputs = optimum[0]
+    isp = inputs["stage3_thrust"][0] * inputs["stage3_burn_time"][0]
+    isp /= inputs["stage3_propellant_mass"][0]
+    dv3 = isp * math.log(ts["mass"][ts["phase"] == 6][0] / out["final_mass"])
+    a_t = R_EARTH + TARGET
+
+    def sma_miss(isp_factor):
+        _, _, hp, ha, _ = _fly(optimum, CLOSED, stage3_isp_factor=isp_factor)
+        return R_EARTH + 0.5 * (hp + ha) - a_t
+
+    assert abs(sma_miss(1.0 - 0.9 * short / dv3)) < 100.0
+    assert sma_miss(1.0 - 1.1 * short / dv3) < -1.0e3
+    assert abs(sma_miss(1.0 + 0.9 * excess / dv3)) < 100.0
+    assert sma_miss(1.0 + 1.3 * excess / dv3) > 1.0e3
+
+
+def test_an_open_loop_flight_has_no_energy_reserves(optimum):
+    out, *_ = _fly(optimum, None)
+    assert out["kick_short_reserve"] == 0.0 and out["kick_excess_reserve"] == 0.0
+
+
 def test_a_motor_short_of_the_target_s_energy_flies_the_most_energy(optimum):
     """-3 % stage-3 Isp: short of the target's energy; the kick flies 'level' (the most
     energy, at zero flight-path angle), not the most waste: a safe orbit of about

@@ -10,6 +10,7 @@ from slv_mdao.trajectory.atmosphere import us1976
 from slv_mdao.trajectory.kernel import (
     DEFAULT_STEPS,
     G0,
+    KERNEL_OUTPUT_NAMES,
     MU_EARTH,
     OUTPUT_NAMES,
     PENALTY,
@@ -353,7 +354,7 @@ def test_a_batch_flies_each_design_as_the_single_kernel_bit_for_bit(guidance, re
     assert ts.shape[0] == len(rows) and (ts.shape[1] > 0) == record
     for i, row in enumerate(rows):
         ref, series = simulate(row, record=record, guidance=guidance)
-        got = {k: out[k][i] for k in OUTPUT_NAMES}
+        got = {k: out[k][i] for k in KERNEL_OUTPUT_NAMES}
         assert got == ref, i  # every output, bit for bit (the kernel's outputs are finite)
         if record:
             mine = series_of(ts[i], row)
