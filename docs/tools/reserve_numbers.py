@@ -5,13 +5,15 @@ search (``slv-mdao optimize cases/paper_guided_600km.toml --set
 guidance.energy_reserve=R``) and ``slv-mdao dispersions`` of its optimum (2,000 flights,
 seed 202, the verification seed of a reliability-based design), and prints one Markdown
 row per reserve: motors, gross mass, the optimum's two reserves (G1's and G2's
-quantities, m/s), P(within the band) with its 95 % Wilson interval, and the flights that
-left the band below it and above it (their other apse, which is where the guided kick's
-energy shows: short of the target's energy, or with an excess its load limit could not
-spend).
+quantities, m/s), the standard deviation over the dispersed flights of the same two
+quantities (each flight's own, predicted at its stage-3 ignition: the spread of the speed
+the kick must make up or spend, which a reserve is sized against), P(within the band)
+with its 95 % Wilson interval, and the flights that left the band below it and above it
+(their other apse, which is where the guided kick's energy shows: short of the target's
+energy, or with an excess its load limit could not spend).
 
 Usage: ``python docs/tools/reserve_numbers.py [--reserves 0,60,100] [--out DIR]`` (about
-2-4 minutes a reserve on two cores).
+2-4 minutes a reserve on two cores; a run folder already finished is reused).
 """
 
 from __future__ import annotations
@@ -43,8 +45,13 @@ def run_reserve(reserve: float, out: Path) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     run = out / f"run-{reserve:g}"
     setting = f"guidance.energy_reserve={reserve!r}"
-    _cli("optimize", CASE, "--set", setting, "--out", run, "--no-report", "--quiet", "--overwrite")
-    _cli("dispersions", run, "--samples", SAMPLES, "--seed", SEED, "--overwrite")
+    if not (run / "result.json").is_file():
+        _cli(
+            "optimize", CASE, "--set", setting, "--out", run, "--no-report", "--quiet",
+            "--overwrite",
+        )  # fmt: skip
+    if not (run / "dispersions.json").is_file():
+        _cli("dispersions", run, "--samples", SAMPLES, "--seed", SEED, "--overwrite")
     best = json.loads((run / "result.json").read_text())["best"]
     disp = json.loads((run / "dispersions.json").read_text())
     table = read_samples(run / "dispersions" / "samples.csv")
@@ -58,6 +65,10 @@ def run_reserve(reserve: float, out: Path) -> dict:
         "dispersions": disp,
         "below": float(np.mean(ok & (other < h - band["other_apse"]))),
         "above": float(np.mean(ok & (other > h + band["other_apse"]))),
+        "spread": tuple(
+            float(np.std(np.asarray(table[k], dtype=float)[ok]))
+            for k in ("kick_short_reserve", "kick_excess_reserve")
+        ),
     }
 
 
@@ -70,6 +81,7 @@ def row(res: dict) -> str:
     return (
         f"| {res['reserve']:g} | {motors} | {best['gross_mass_kg']:,.1f} | "
         f"{traj['kick_short_reserve_m_s']:.1f} / {traj['kick_excess_reserve_m_s']:.1f} | "
+        f"{res['spread'][0]:.1f} / {res['spread'][1]:.1f} | "
         f"{d['probability_within_accuracy_band']:.4f} ({lo:.4f}-{hi:.4f}) | "
         f"{res['below']:.4f} | {res['above']:.4f} |"
     )
@@ -83,10 +95,11 @@ def main() -> None:  # pragma: no cover - documentation helper
     rows = [run_reserve(float(r), Path(args.out)) for r in args.reserves.split(",")]
     print(
         "| energy reserve (m/s) | motors | gross mass (kg) | reserves at the optimum, "
-        f"short / excess (m/s) | P(within band), {SAMPLES:,} flights, seed {SEED} (95 %) | "
+        "short / excess (m/s) | their spread over the flights, 1 sd (m/s) | "
+        f"P(within band), {SAMPLES:,} flights, seed {SEED} (95 %) | "
         "other apse below the band | above it |"
     )
-    print("|---:|---|---:|---|---|---:|---:|")
+    print("|---:|---|---:|---|---|---|---:|---:|")
     for res in rows:
         print(row(res))
 

@@ -83,11 +83,13 @@ GUIDANCE_FIELDS: dict[str, tuple[float, Range]] = {
             lo_open=True,
         ),
     ),
-    # the project's choice (docs/trajectory.md, "Energy reserves"): about three standard
-    # deviations of the spread the default dispersions give the speed the kick must make
-    # up or spend, 30-35 m/s at the paper's guided optimum (a flight-performance reserve
-    # sized to 3 sigma); reliability-based design (optimize --reliability) then sets what
-    # a required probability needs
+    # the project's choice (docs/trajectory.md, "Energy reserves"): a round value of about
+    # two and a half standard deviations of what the kick must make up or spend under the
+    # default dispersions (the flights' own reserves at ignition spread by about 44 m/s,
+    # 1 sd, at the paper's guided optimum, docs/uncertainty.md "Energy reserves"); with
+    # the band's slack at the other apse (50 km, about 13 m/s) each tail is then near 2.6
+    # sd, P(within the band) about 0.99. Reliability-based design (optimize
+    # --reliability) sets what a required probability needs
     "energy_reserve": (
         100.0,
         Range(
