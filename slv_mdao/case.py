@@ -705,6 +705,7 @@ def parse_case(
     corridor = _parse_range(source, top.get("range", None), "site" in data)
     reliability = _parse_reliability(source, top.get("reliability", None))
     guidance = _parse_guidance(source, top.get("guidance", {}))
+    trim = _parse_trim(source, top.get("trim", None))
     constraints, limit_sources, active = _parse_constraints(
         source,
         top.get("constraints"),
@@ -713,7 +714,7 @@ def parse_case(
         corridor,
         tuple(m for m in MODES_BY_NAME if m in reliability.get("points", {})),
         accuracy,
-        guidance["energy_reserve"] if guidance["mode"] == "closed_loop" else None,
+        kick_reserve(guidance, trim),
     )
     objective = _parse_objective(source, top.get("objective", {"name": "gross_mass"}), allow_import)
     model = _parse_model(source, top.get("model", {}))
@@ -722,7 +723,6 @@ def parse_case(
     paper = _parse_paper_reference(source, top.get("paper_reference", {}), catalog)
     site = _parse_site(source, top.get("site", None), mission, model, "site" in data)
     dispersions = _parse_dispersions(source, top.get("dispersions", {}))
-    trim = _parse_trim(source, top.get("trim", None))
     top.finish()
     return Case(
         source=source,
@@ -852,6 +852,21 @@ def _parse_range(source: str, table: Any, has_site: bool) -> dict[str, Any]:
             source, "range", "[range]", "declares neither an azimuth_band nor a keepout zone"
         )
     return corridor
+
+
+def kick_reserve(guidance: dict[str, Any], trim: dict[str, float]) -> float | None:
+    """The limit of the kick's energy reserves G1 and G2 (m/s), or None: no G1, G2.
+
+    ``[guidance] energy_reserve`` of a closed-loop case, less the ``[trim] delta_v`` of a
+    trim stage, which counts toward both reserves: its burns at the apses make up, or
+    spend, speed one for one (raising or lowering the other apse by ``dh`` takes
+    ``dV = V dh / (4 a)``, which is the speed whose energy moves it so). None in open
+    loop, and when the trim stage's budget covers the reserve.
+    """
+    if guidance["mode"] != "closed_loop":
+        return None
+    left = guidance["energy_reserve"] - (trim.get("delta_v", 0.0) if trim else 0.0)
+    return left if left > 0.0 else None
 
 
 def _parse_guidance(source: str, table: Any) -> dict[str, Any]:
@@ -1402,7 +1417,10 @@ def _parse_constraints(
     needs = {
         "range": "applies with a [range] that declares it (azimuth_band for R1, keepout for R2)",
         "reliability": "applies with the [reliability.points] table of its failure mode",
-        "guidance": 'applies with [guidance] mode = "closed_loop" and an energy_reserve above 0',
+        "guidance": (
+            'applies with [guidance] mode = "closed_loop" and an energy_reserve above 0 '
+            "(above the [trim] delta_v of a trim stage)"
+        ),
     }
     for key in con_r.table:
         if BY_LIMIT[key].source in needs and key not in derived:

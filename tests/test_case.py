@@ -296,3 +296,15 @@ def test_closed_loop_flies_the_3d_flight_and_set_chooses_the_mode(tmp_path):
     assert guided.with_overrides({"guidance.mode": "open_loop"}).guidance_options() is None
     with pytest.raises(InputError, match="field '--set guidance.mode' = 'sideways': must be"):
         polar.with_overrides({"guidance.mode": "sideways"})
+
+
+def test_a_trim_stage_s_budget_counts_toward_the_kick_s_energy_reserves(tmp_path):
+    """A trim stage makes up or spends speed one for one at the apses: G1's and G2's limit
+    is the energy reserve less its budget, and there are none when the budget covers it."""
+    base = TEXT + '\n[guidance]\nmode = "closed_loop"\nenergy_reserve = 100.0\n'
+    names = {"g1_kick_short_reserve", "g2_kick_excess_reserve"}
+    part = load_case(write(tmp_path, base + "\n[trim]\ndelta_v = 60.0\n"))
+    assert part.constraints["min_kick_short_reserve"] == pytest.approx(40.0)
+    assert part.constraints["min_kick_excess_reserve"] == pytest.approx(40.0)
+    whole = load_case(write(tmp_path, base + "\n[trim]\ndelta_v = 150.0\n"))
+    assert not names & set(whole.constraint_names)
