@@ -14,7 +14,15 @@ calibrated on the samples (``docs/uncertainty.md``, "Reliability-based design"):
    band (:data:`~slv_mdao.data.reliability.FAILURE_MODES`), a linear least-squares fit of
    its apse on the standardized dispersions ``u``: ``h(u) ~ h_0 + c . u``. For a linear
    limit state the inverse most probable point at reliability index ``beta`` is
-   ``u* = +- beta c / |c|`` (the sign of the mode's side): the shifted point.
+   ``u* = +- beta c / |c|`` (the sign of the mode's side): the shifted point. A guided
+   flight's other apse is not linear in ``u``: the kick holds it on the target until one of
+   its energy reserves (:func:`~slv_mdao.trajectory.guidance.kick_reserves`) runs out, and
+   then it leaves along a straight line (a hockey stick, whose linear fit's R2 was 0.03-0.5).
+   The reserves themselves, each flight's own at its ignition, are smooth in ``u``: for a
+   closed-loop case the other apse's two modes are placed on them, ``u* = -beta c_r /
+   |c_r|`` with ``c_r`` the gradient of the short reserve (the other apse below the band)
+   or of the excess reserve (above it), the direction in which the reserve the mode
+   spends falls fastest.
 3. **Reliability indices.** Each mode starts at ``beta = Phi^-1(1 - (1 - P) / 4)`` (the
    four modes' failure probabilities add up to at most ``1 - P``, the union bound). After
    each cycle a mode whose failure fraction in the assessment exceeds its share gets
@@ -96,6 +104,11 @@ from slv_mdao.trajectory.guidance import insertion_apses
 
 _PHI = NormalDist()
 
+#: Fits of the kick's energy reserves (fit name, column of the flights) of a closed-loop
+#: case, and the reserve each mode of the other apse spends (:func:`shifted_points`).
+RESERVE_FITS = (("short_reserve", "kick_short_reserve"), ("excess_reserve", "kick_excess_reserve"))
+RESERVE_OF_MODE = {"other_apse_low": "short_reserve", "other_apse_high": "excess_reserve"}
+
 
 def initial_beta(probability: float, n_modes: int = len(FAILURE_MODES)) -> float:
     """Each mode's first reliability index: its share ``(1 - P) / n`` of the failures."""
@@ -129,7 +142,9 @@ def fit_modes(table: dict[str, np.ndarray], sigmas: dict[str, float]) -> dict[st
     dict
         ``insertion`` and ``other``: ``intercept`` (m), ``gradient`` (``[dispersions]``
         key -> m per standard deviation, the keys with a non-zero sigma), ``r2`` and the
-        residual standard deviation ``residual_m``.
+        residual standard deviation ``residual_m``; for the flights of a closed-loop case
+        (columns :data:`RESERVE_FITS`) also ``short_reserve`` and ``excess_reserve``, the
+        same fit of the kick's two energy reserves (m/s).
     """
     keys = [d for d in DISPERSIONS if float(sigmas[d.key]) > 0.0]
     ins, other = insertion_apses(
@@ -139,7 +154,9 @@ def fit_modes(table: dict[str, np.ndarray], sigmas: dict[str, float]) -> dict[st
     z = np.column_stack([(table[d.input][ok] - d.nominal) / float(sigmas[d.key]) for d in keys])
     design = np.column_stack([np.ones(int(ok.sum())), z])
     fits = {}
-    for name, apse in (("insertion", ins[ok]), ("other", other[ok])):
+    fitted = [("insertion", ins[ok]), ("other", other[ok])]
+    fitted += [(name, np.asarray(table[col])[ok]) for name, col in RESERVE_FITS if col in table]
+    for name, apse in fitted:
         coef, *_ = np.linalg.lstsq(design, apse, rcond=None)
         resid = apse - design @ coef
         var = float(np.var(apse))
@@ -179,15 +196,22 @@ def calibration_summary(
 def shifted_points(
     fits: dict[str, dict[str, Any]], betas: dict[str, float]
 ) -> dict[str, dict[str, float]]:
-    """Each mode's shifted point ``u* = side beta c / |c|`` (standard deviations)."""
+    """Each mode's shifted point ``u* = side beta c / |c|`` (standard deviations).
+
+    With the fits of the kick's reserves (a closed-loop case), the other apse's modes
+    at ``u* = -beta c_r / |c_r|`` along the reserve each spends (:data:`RESERVE_OF_MODE`).
+    """
     points = {}
     for m in FAILURE_MODES:
-        grad = fits[m.apse]["gradient"]
+        fit, sign = fits[m.apse], m.side
+        if RESERVE_OF_MODE.get(m.name) in fits:
+            fit, sign = fits[RESERVE_OF_MODE[m.name]], -1
+        grad = fit["gradient"]
         norm = math.sqrt(sum(c * c for c in grad.values()))
         if norm == 0.0:
             points[m.name] = {}
             continue
-        points[m.name] = {k: m.side * betas[m.name] * c / norm for k, c in grad.items()}
+        points[m.name] = {k: sign * betas[m.name] * c / norm for k, c in grad.items()}
     return points
 
 

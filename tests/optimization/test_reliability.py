@@ -67,6 +67,33 @@ def test_linear_fit_and_its_inverse_most_probable_points():
     assert math.hypot(*points["other_apse_low"].values()) == pytest.approx(3.0)
 
 
+def test_the_other_apse_of_a_guided_flight_is_placed_on_the_kick_s_reserves():
+    """A guided flight's other apse is a hockey stick of the reserves: on the target until
+    the short reserve (here 100 + 40 u_isp3 - 30 u_thrust1 m/s) runs out, then falling;
+    its linear fit is poor, the reserve's exact, and the other_apse_low point lies along
+    the reserve's fall, beta sigma away, where the reserve is 100 - 3 * 50 m/s."""
+    rng = np.random.default_rng(5)
+    u = rng.standard_normal((400, len(DISPERSIONS)))
+    keys = [d.key for d in DISPERSIONS]
+    i, j = keys.index("stage1_thrust"), keys.index("stage3_isp")
+    short = 100.0 + 40.0 * u[:, j] - 30.0 * u[:, i]
+    excess = 100.0 - 40.0 * u[:, j] + 30.0 * u[:, i]
+    other = H + 4.0 * 50e3 / 13.5 * np.minimum(short + 13.5, 0.0)  # 13.5 m/s per 50 km
+    table = _table(u, np.full(400, H), other)
+    table["kick_short_reserve"], table["kick_excess_reserve"] = short, excess
+    fits = fit_modes(table, default_sigmas())
+    assert fits["other"]["r2"] < 0.5 and fits["short_reserve"]["r2"] == pytest.approx(1.0)
+    points = shifted_points(fits, dict.fromkeys((m.name for m in FAILURE_MODES), 3.0))
+    low = points["other_apse_low"]
+    assert low["stage3_isp"] == pytest.approx(-3.0 * 0.8, abs=1e-9)
+    assert low["stage1_thrust"] == pytest.approx(3.0 * 0.6, abs=1e-9)
+    at_point = 100.0 + 40.0 * low["stage3_isp"] - 30.0 * low["stage1_thrust"]
+    assert at_point == pytest.approx(100.0 - 3.0 * 50.0)
+    high = points["other_apse_high"]  # along the excess reserve's fall: the other way
+    assert high["stage3_isp"] == pytest.approx(3.0 * 0.8, abs=1e-9)
+    assert set(points["insertion_apse_low"]) <= set(keys)  # the insertion apse's own fit
+
+
 def test_mode_failures_and_a_lost_flight():
     u = np.zeros((4, len(DISPERSIONS)))
     ins = np.array([H, H + 25e3, H, H])
