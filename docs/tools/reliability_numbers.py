@@ -33,7 +33,8 @@ def cycle_table(summary: dict) -> str:
     """One row per cycle, Markdown."""
     lines = [
         "| cycle | points' beta (B1-B4) | motors | gross mass (kg) | P(within band), verification "
-        "(95 %) | calibration failures (B1/B2/B3/B4) | fit R2 (insertion, other) |",
+        "(95 %) | calibration failures (B1/B2/B3/B4) | fit R2 (insertion, other; short, excess "
+        "reserve) |",
         "|---|---|---|---:|---|---|---|",
     ]
     for row in summary["cycles"]:
