@@ -169,3 +169,12 @@ def test_the_interrupt_line_names_what_each_command_keeps():
         exc.resume_hint = f"slv-mdao {hint} --resume runs/b"
         line = _stop_message(exc, True)
         assert kept in line and RESULT_FILE not in line and f"{hint} --resume" in line
+
+
+def test_run_command_runs_a_command_in_process_and_raises_on_its_exit_code(capsys):
+    from slv_mdao.cli.main import run_command
+
+    run_command("cases")  # exit 0: returns
+    assert "paper_100kg_600km" in capsys.readouterr().out
+    with pytest.raises(SystemExit, match=r"slv-mdao evaluate no-such-case.toml: exit 2"):
+        run_command("evaluate", "no-such-case.toml")

@@ -24,17 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
+from slv_mdao.cli.main import run_command
+
 ROOT = Path(__file__).resolve().parents[2]
 CASE = ROOT / "cases" / "paper_guided_600km.toml"
 SAMPLES, SEED = 2000, 202
-
-
-def _cli(*argv: str) -> None:
-    from slv_mdao.cli.main import main
-
-    rc = main([str(a) for a in argv])
-    if rc != 0:
-        raise SystemExit(f"slv-mdao {' '.join(map(str, argv))}: exit {rc}")
 
 
 def run_reserve(reserve: float, out: Path) -> dict:
@@ -46,12 +40,12 @@ def run_reserve(reserve: float, out: Path) -> dict:
     run = out / f"run-{reserve:g}"
     setting = f"guidance.energy_reserve={reserve!r}"
     if not (run / "result.json").is_file():
-        _cli(
+        run_command(
             "optimize", CASE, "--set", setting, "--out", run, "--no-report", "--quiet",
             "--overwrite",
         )  # fmt: skip
     if not (run / "dispersions.json").is_file():
-        _cli("dispersions", run, "--samples", SAMPLES, "--seed", SEED, "--overwrite")
+        run_command("dispersions", run, "--samples", SAMPLES, "--seed", SEED, "--overwrite")
     best = json.loads((run / "result.json").read_text())["best"]
     disp = json.loads((run / "dispersions.json").read_text())
     table = read_samples(run / "dispersions" / "samples.csv")

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from slv_mdao.cli.main import run_command
+
 ROOT = Path(__file__).resolve().parents[2]
 CASES = {
     "alcantara": ROOT / "cases" / "alcantara_600km_equatorial.toml",
@@ -32,14 +34,6 @@ CASES = {
 #: (guidance mode, trim-stage budget in m/s, 0: none) of each run
 RUNS = (("open_loop", 0.0), ("closed_loop", 0.0), ("closed_loop", 150.0))
 SAMPLES, SEED = 2000, 2
-
-
-def _cli(*argv: str) -> None:
-    from slv_mdao.cli.main import main
-
-    rc = main([str(a) for a in argv])
-    if rc != 0:
-        raise SystemExit(f"slv-mdao {' '.join(map(str, argv))}: exit {rc}")
 
 
 def run(name: str, mode: str, trim: float, out: Path, sets: tuple[str, ...] = ()) -> dict:
@@ -54,13 +48,13 @@ def run(name: str, mode: str, trim: float, out: Path, sets: tuple[str, ...] = ()
         case = out / f"{case.stem}-trim{trim:g}.toml"
         case.write_text(CASES[name].read_text() + f"\n[trim]\ndelta_v = {float(trim)!r}\n")
     if not (folder / "result.json").is_file():
-        _cli(
+        run_command(
             "optimize", case, "--set", f"guidance.mode={mode}",
             *(a for kv in sets for a in ("--set", kv)), "--out", folder,
             "--no-report", "--quiet", "--overwrite",
         )  # fmt: skip
     if not (folder / "dispersions.json").is_file():
-        _cli("dispersions", folder, "--samples", SAMPLES, "--seed", SEED, "--overwrite")
+        run_command("dispersions", folder, "--samples", SAMPLES, "--seed", SEED, "--overwrite")
     result = json.loads((folder / "result.json").read_text())
     disp = json.loads((folder / "dispersions.json").read_text())
     with open(folder / "dispersions" / "samples.csv", newline="") as fh:

@@ -18,17 +18,11 @@ import argparse
 import json
 from pathlib import Path
 
+from slv_mdao.cli.main import run_command
+
 ROOT = Path(__file__).resolve().parents[2]
 CASE = ROOT / "cases" / "paper_guided_600km.toml"
 SAMPLES, SEED = 2000, 202
-
-
-def _cli(*argv: str) -> None:
-    from slv_mdao.cli.main import main
-
-    rc = main([str(a) for a in argv])
-    if rc != 0:
-        raise SystemExit(f"slv-mdao {' '.join(map(str, argv))}: exit {rc}")
 
 
 def run_budget(delta_v: float, out: Path, sets: tuple[str, ...] = ()) -> dict:
@@ -44,8 +38,8 @@ def run_budget(delta_v: float, out: Path, sets: tuple[str, ...] = ()) -> dict:
     case.write_text(text)
     run = out / f"run-{delta_v:g}"
     overrides = [a for kv in sets for a in ("--set", kv)]
-    _cli("optimize", case, *overrides, "--out", run, "--no-report", "--quiet", "--overwrite")
-    _cli("dispersions", run, "--samples", SAMPLES, "--seed", SEED, "--overwrite")
+    run_command("optimize", case, *overrides, "--out", run, "--no-report", "--quiet", "--overwrite")
+    run_command("dispersions", run, "--samples", SAMPLES, "--seed", SEED, "--overwrite")
     best = json.loads((run / "result.json").read_text())["best"]
     disp = json.loads((run / "dispersions.json").read_text())
     return {"delta_v": delta_v, "best": best, "dispersions": disp}

@@ -27,6 +27,8 @@ import json
 import shutil
 from pathlib import Path
 
+from slv_mdao.cli.main import run_command
+
 ROOT = Path(__file__).resolve().parents[2]
 CASE = ROOT / "cases" / "paper_100kg_600km.toml"
 GOLDEN = ROOT / "tests" / "golden" / "certified_optimum.json"
@@ -58,14 +60,6 @@ def sensitivities(case, design) -> list[tuple[str, float, float, float, float]]:
             )
         )
     return sorted(rows, key=lambda r: -abs(r[3]))
-
-
-def _cli(*argv: str) -> None:
-    from slv_mdao.cli.main import main
-
-    rc = main([str(a) for a in argv])
-    if rc not in (0,):
-        raise SystemExit(f"slv-mdao {' '.join(map(str, argv))}: exit {rc}")
 
 
 def _certified_run(folder: Path) -> Path:
@@ -103,13 +97,15 @@ def _robust(out: Path, nominal: Path, knock: tuple[str, ...], k: float, tag: str
     for name, v in margin_overrides(margins).items():
         argv += ["--set", f"{name}={v}"]
     try:
-        _cli(*argv)
+        run_command(*argv)
     except SystemExit as exc:
         print(f"robust optimization: {exc}")
     result = json.loads((robust / "result.json").read_text())
     disp = None
     if result["best"] is not None:
-        _cli("dispersions", robust, "--samples", "2000", "--seed", "1", "--overwrite", "--quiet")
+        run_command(
+            "dispersions", robust, "--samples", "2000", "--seed", "1", "--overwrite", "--quiet"
+        )
         disp = json.loads((robust / "dispersions.json").read_text())
         shutil.copy(
             robust / "dispersions" / "perigee_apogee.png",
@@ -139,7 +135,9 @@ def main() -> None:
     FIGURES.mkdir(exist_ok=True)
 
     nominal = _certified_run(out / "certified")
-    _cli("dispersions", nominal, "--samples", "2000", "--seed", "1", "--overwrite", "--quiet")
+    run_command(
+        "dispersions", nominal, "--samples", "2000", "--seed", "1", "--overwrite", "--quiet"
+    )
     d_nom = json.loads((nominal / "dispersions.json").read_text())
     for name in ("perigee_apogee", "injection_histograms", "load_histograms"):
         shutil.copy(nominal / "dispersions" / f"{name}.png", FIGURES / f"uncertainty_{name}.png")
@@ -209,7 +207,7 @@ def main() -> None:
     if args.skip_front:
         return
     front = out / "front"
-    _cli(
+    run_command(
         "optimize",
         CASE,
         "--objectives",

@@ -995,6 +995,18 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def run_command(*argv: object) -> None:
+    """Run one ``slv-mdao`` command in this process (scripts such as ``docs/tools``).
+
+    The arguments as on the command line (paths and numbers are turned into text); a
+    non-zero exit code raises ``SystemExit`` naming the command and the code.
+    """
+    words = [str(a) for a in argv]
+    rc = main(words)
+    if rc != 0:
+        raise SystemExit(f"slv-mdao {' '.join(words)}: exit {rc}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``slv-mdao``; returns the exit code."""
     parser = build_parser()
