@@ -171,6 +171,8 @@ RESERVE_OUTPUT_NAMES = ("kick_short_reserve", "kick_excess_reserve")
 KERNEL_OUTPUT_NAMES = OUTPUT_NAMES + RESERVE_OUTPUT_NAMES
 N_OUTPUTS = len(KERNEL_OUTPUT_NAMES)
 STATUS_INDEX = OUTPUT_NAMES.index("status")
+SHORT_RESERVE_INDEX = KERNEL_OUTPUT_NAMES.index("kick_short_reserve")
+EXCESS_RESERVE_INDEX = KERNEL_OUTPUT_NAMES.index("kick_excess_reserve")
 
 #: Time-series columns that the kernels record in radians and the wrappers return in
 #: degrees (the 2-D kernel's three, then the 3-D kernel's).
@@ -704,9 +706,9 @@ def simulate_kernel(
         status |= ST_NAN
         for j in range(12):
             out[j] = PENALTY[j]
-    out[12] = status
-    out[13] = steer[STEER_SHORT_RESERVE]
-    out[14] = steer[STEER_EXCESS_RESERVE]
+    out[STATUS_INDEX] = status
+    out[SHORT_RESERVE_INDEX] = steer[STEER_SHORT_RESERVE]
+    out[EXCESS_RESERVE_INDEX] = steer[STEER_EXCESS_RESERVE]
     return out, ts
 
 

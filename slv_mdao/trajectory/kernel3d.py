@@ -112,10 +112,12 @@ from slv_mdao.trajectory.guidance import (
 )
 from slv_mdao.trajectory.kernel import (
     DEFAULT_STEPS,
+    EXCESS_RESERVE_INDEX,
     H_DIVERGED,
     KERNEL_OUTPUT_NAMES,
     N_OUTPUTS,
     PENALTY,
+    SHORT_RESERVE_INDEX,
     ST_DIVERGED,
     ST_GROUND,
     ST_LIFTOFF,
@@ -855,8 +857,8 @@ def simulate_kernel3d(
     out[9] = liftoff_tw
     out[10] = stage3_tw
     out[11] = x[4]
-    out[13] = steer[STEER_SHORT_RESERVE]
-    out[14] = steer[STEER_EXCESS_RESERVE]
+    out[SHORT_RESERVE_INDEX] = steer[STEER_SHORT_RESERVE]
+    out[EXCESS_RESERVE_INDEX] = steer[STEER_EXCESS_RESERVE]
     e = N_OUTPUTS  # the extra outputs, after the 2-D kernel's
     out[e] = x[0]
     out[e + 1] = np.degrees(x[1])
