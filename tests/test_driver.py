@@ -171,3 +171,49 @@ def test_a_generation_runs_the_population_model_once(tmp_path):
     assert d.batch.model_runs <= 15 + failed
     assert d.batch.model_runs >= 15
     p.cleanup()
+
+
+@pytest.mark.parametrize("vector", [False, True])
+def test_a_batch_scored_at_once_is_each_row_scored_alone_bit_for_bit(vector):
+    """``_ResponseLayout.score`` against ``values``, ``objective_and_g``, ``ranking_key`` and
+    ``pymoo`` row by row: scaled responses, upper, lower and equality constraints, feasible,
+    infeasible and non-finite rows, scalar constraints and (``vector``) one of three entries."""
+    from slv_mdao.feasibility import ranking_key
+    from slv_mdao.optimization.driver import _ResponseLayout
+
+    p = om.Problem(reports=False)
+    ivc = p.model.add_subsystem("ivc", om.IndepVarComp(), promotes=["*"])
+    ivc.add_output("f", 1.0)
+    ivc.add_output("a", np.zeros(3 if vector else 1))
+    ivc.add_output("b", 0.0)
+    ivc.add_output("c", 0.0)
+    p.model.add_objective("f", ref=7.3, ref0=0.4)
+    p.model.add_constraint("a", upper=1e-6, ref=3.1)
+    p.model.add_constraint("b", lower=-0.2, upper=0.5)
+    p.model.add_constraint("c", equals=0.25, ref=2.0)
+    p.setup()
+    p.final_setup()
+    vec = p.model.get_nonlinear_vectors()[1]
+    slices = {name: slice(a, b) for name, a, b in vec.ranges()}
+    lay = _ResponseLayout(p.model, slices)
+    rng = np.random.default_rng(5)
+    rows = rng.normal(scale=1e-5, size=(40, len(vec.asarray())))
+    rows[::3] = np.abs(rows[::3]) * -1.0  # feasible rows among infeasible ones
+    rows[5, slices["ivc.f"]] = np.nan
+    rows[8, slices["ivc.a"]] = np.inf
+    for i, (finite, key, obj, g, big_f, big_g, big_h) in enumerate(lay.score(rows)):
+        vals = lay.values(rows[i])
+        assert finite == bool(np.isfinite(vals).all())
+        f_1, g_1, h_1 = lay.pymoo(vals)
+        assert np.array_equal(big_f, f_1, equal_nan=True)
+        assert np.array_equal(big_g, g_1, equal_nan=True)
+        assert np.array_equal(big_h, h_1, equal_nan=True)
+        if not finite:
+            assert key is None
+            continue
+        obj_1, gg = lay.objective_and_g(vals)
+        assert obj == obj_1 and np.array_equal(g, gg)
+        assert key == ranking_key(obj_1, gg)
+    keys = [s[1] for s in lay.score(rows)]
+    assert any(k is not None and k[0] == 0 for k in keys)
+    assert any(k is not None and k[0] == 1 for k in keys)

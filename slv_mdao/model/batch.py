@@ -7,7 +7,8 @@ run raised. How:
 
 * **A population model** (``factory(n)`` builds the case's problem with ``n_designs = n``,
   the model's leading design dimension, :mod:`slv_mdao.population`): the designs are set as
-  columns (one ``set_val`` per design variable), the model runs once (``run_model``), and
+  columns (a continuous variable's column written into its slice of the output vector,
+  a discrete one by ``set_val``), the model runs once (``run_model``), and
   each design's row is gathered from the batch's output vector by index arrays found once
   from the two vectors' public ``ranges()``. A design's row does not depend on the batch it
   is in (every discipline computes design by design), so a chunk of a few designs, even
@@ -68,11 +69,17 @@ class _Layout:
     """Where a population model's rows sit.
 
     ``rows[i]``: the positions of design ``i``'s outputs in the model's output vector, in
-    the reference's order; ``own``: the reference's positions of its independent variables.
+    the reference's order; ``own``: the reference's positions of its independent variables;
+    ``columns``: design-variable name -> the slice of the model's output vector that holds
+    its ``n`` values (a continuous variable of one entry per design, written there directly
+    as :meth:`BatchEvaluator._one` writes it into the single-design problem).
     """
 
-    def __init__(self, n: int, rows: np.ndarray, own: np.ndarray) -> None:
+    def __init__(
+        self, n: int, rows: np.ndarray, own: np.ndarray, columns: dict[str, slice] | None = None
+    ) -> None:
         self.n, self.rows, self.own = n, rows, own
+        self.columns = columns or {}
 
 
 class BatchEvaluator:
@@ -164,7 +171,12 @@ class BatchEvaluator:
         base_all, stride_all = np.concatenate(base), np.concatenate(stride)
         rows = base_all[None, :] + np.arange(n)[:, None] * stride_all[None, :]
         own = np.concatenate(positions) if positions else np.zeros(0, dtype=int)
-        return prob, _Layout(n, rows, own)
+        columns = {}
+        for name, meta in prob.model.get_design_vars().items():
+            span = batch_ranges.get(meta["source"])
+            if span is not None and not meta.get("indices") and span[1] - span[0] == n:
+                columns[name] = slice(*span)
+        return prob, _Layout(n, rows, own, columns)
 
     def _independent_outputs(self) -> set[str]:
         """The reference's independent variables (the design and the parameters).
@@ -187,12 +199,15 @@ class BatchEvaluator:
     def _model_for(self, m: int) -> tuple[om.Problem, _Layout]:
         """The population model for a chunk of ``m`` designs.
 
-        The full one, or, for a chunk of at most a quarter of it, the smallest power of two
-        that holds it: a few designs (a polish) do not pay for a whole generation's rows.
+        The smallest power of two that holds the chunk when it is below the full model's
+        size, else the full one: a polish's rounds (a line search's few designs, a
+        gradient's tens) do not pay for a whole generation's rows. Each row is flown alone,
+        so the model's size never changes a row's outputs; a spare row costs a whole
+        flight, and a power of two wastes fewer than half of its rows.
         """
-        if 4 * m > self.size:
-            return self._batch, self._gather
         n = max(2, 1 << (m - 1).bit_length())
+        if n >= self.size:
+            return self._batch, self._gather
         if n not in self._smaller:
             self._smaller[n] = self._build(n)
         return self._smaller[n]
@@ -246,7 +261,11 @@ class BatchEvaluator:
         try:
             for name in designs[0]:
                 column = _column(padded, name)
-                prob.set_val(name, column if column.dtype.kind != "f" else column.astype(float))
+                sl = lay.columns.get(name)
+                if sl is not None and column.dtype.kind == "f":
+                    arr[sl] = column
+                else:
+                    prob.set_val(name, column if column.dtype.kind != "f" else column.astype(float))
             self.model_runs += 1
             prob.model.run_solve_nonlinear()
         except Exception:  # the batch as a whole failed: find each design's outcome alone

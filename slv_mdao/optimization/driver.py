@@ -52,7 +52,7 @@ from slv_mdao.adapter import (
     pymoo_variable_name,
     recorders_of,
 )
-from slv_mdao.feasibility import better, ranking_key
+from slv_mdao.feasibility import FEASIBILITY_TOL, better, ranking_key
 from slv_mdao.model.batch import BatchEvaluator
 from slv_mdao.optimization.signals import StopOnSignal
 from slv_mdao.storage.folder import (
@@ -64,6 +64,7 @@ from slv_mdao.storage.folder import (
 
 #: ``msg`` of an evaluation whose objective or a constraint is not finite.
 NON_FINITE_MSG = "non-finite objective or constraint"
+_UNSET = object()
 
 
 class RobustPymooDriver(GuardedDriverBase):
@@ -326,6 +327,8 @@ class RobustPymooDriver(GuardedDriverBase):
         designs = dict(zip(mine, self._model_designs([xs[i] for i in mine]), strict=True))
         fresh = [i for i in mine if first + i >= replayed]
         outcomes = dict(zip(fresh, self.batch.evaluate([designs[i] for i in fresh]), strict=True))
+        scores = self._score(outcomes)
+        self._discrete_now = {}  # what this batch's rows wrote into the model
         rows = []
         for i in mine:
             k = self._evaluation_number()
@@ -333,7 +336,7 @@ class RobustPymooDriver(GuardedDriverBase):
                 self.iter_count = k
             with RecordingDebugging(self.driver_name(), self.iter_count, self):
                 self.iter_count += 1
-                rows.append((i, self._evaluate_row(k, designs[i], outcomes.get(i))))
+                rows.append((i, self._evaluate_row(k, designs[i], outcomes.get(i), scores.get(i))))
         if self._comm is not None:
             rows = [r for part in self._comm.allgather(rows) for r in part]
         lay = self._layout
@@ -346,20 +349,41 @@ class RobustPymooDriver(GuardedDriverBase):
             out["F"][i], out["G"][i], out["H"][i] = f, g, h
         return out
 
+    def _score(self, outcomes: dict) -> dict:
+        """:meth:`_ResponseLayout.score` of the batch's evaluated rows (plain responses)."""
+        if not self._layout.plain:
+            return {}
+        done = [i for i, (row, exc) in outcomes.items() if exc is None]
+        if not done:
+            return {}
+        scored = self._layout.score(np.stack([outcomes[i][0] for i in done]))
+        return dict(zip(done, scored, strict=True))
+
     def _write_design(self, design: dict, row: np.ndarray | None) -> None:
-        """The model holds the design: its evaluated outputs, or only its variables."""
+        """The model holds the design: its evaluated outputs, or only its variables.
+
+        A discrete variable is set only when it differs from what the batch's previous row
+        set (``prob.set_val`` costs tens of microseconds; a polish's rows share a pair).
+        """
         prob = problem_of(self)
         out = prob.model.get_nonlinear_vectors()[1].asarray()
         if row is not None:
             out[:] = row
+        now = self._discrete_now
         for name, meta in self._dv_meta.items():
             if meta["size"] == 0:
-                prob.set_val(name, design[name])
+                value = design[name]
+                if now.get(name, _UNSET) != value:
+                    prob.set_val(name, value)
+                    now[name] = value
             elif row is None:
                 out[self._dv_slices[meta["source"]]] = design[name]
 
-    def _evaluate_row(self, k: int, design: dict, outcome) -> tuple:
-        """Evaluation ``k`` from its batch outcome (or the replay): pymoo's F, G, H."""
+    def _evaluate_row(self, k: int, design: dict, outcome, score=None) -> tuple:
+        """Evaluation ``k`` from its batch outcome (or the replay): pymoo's F, G, H.
+
+        ``score``: the row's :meth:`_ResponseLayout.score`, when the batch was scored.
+        """
         self._eval_key, self._improved = None, False
         self._response_cache = {}
         if outcome is None:  # a recorded case of the resumed run
@@ -382,6 +406,15 @@ class RobustPymooDriver(GuardedDriverBase):
             self._eval_meta = {"success": 0, "msg": text}
             return self._layout.failed(self)
         lay = self._layout
+        if score is not None:
+            finite, key, obj, g, big_f, big_g, big_h = score
+            if not finite:
+                self._failure(k, "non_finite")
+                self._eval_meta = {"success": 0, "msg": NON_FINITE_MSG}
+                return lay.failed(self)
+            if self._counts(key):
+                self._keep_incumbent(key, obj, dict(zip(lay.con_names, g.tolist(), strict=True)))
+            return big_f, big_g, big_h
         if lay.plain:
             vals = lay.values(row)
         else:  # a response with indices or units: the driver's own reading
@@ -726,6 +759,51 @@ class _ResponseLayout:
     def values(self, row: np.ndarray) -> np.ndarray:
         """The objectives then the constraints of an output-vector row, driver-scaled."""
         return _scaled(row[self.index], self.scaler, self.adder)
+
+    def score(self, rows: np.ndarray) -> list[tuple]:
+        """Per output-vector row (``rows`` (m, n)): ``(finite, key, obj, g, F, G, H)``.
+
+        What :meth:`values`, :meth:`objective_and_g`,
+        :func:`~slv_mdao.feasibility.ranking_key` and :meth:`pymoo` give one row, for a
+        whole batch in a few array operations: the same element-wise arithmetic, so the
+        same numbers bit for bit (``tests/optimization/test_driver.py``). ``key`` is None
+        for a row with a non-finite value (the caller's failure).
+        """
+        vals = _scaled(rows[:, self.index], self.scaler, self.adder)
+        finite = np.isfinite(vals).all(axis=1)
+        g = vals[:, self.n_f :]
+        if not (self.n_f == 1 and g.shape[1] == len(self.con_names)):
+            starts = np.cumsum([0, *self.con_sizes[:-1]]).astype(int)
+            g = g[:, starts]
+            obj = vals[:, : self.n_f].sum(axis=1)
+        else:
+            obj = vals[:, 0]
+        if g.shape[1]:
+            feasible = g.max(axis=1) <= FEASIBILITY_TOL
+            viol = np.maximum(g - FEASIBILITY_TOL, 0.0).sum(axis=1)
+        else:
+            feasible = np.ones(len(rows), dtype=bool)
+            viol = np.zeros(len(rows))
+        big_g = [
+            vals[:, pos] - bound if upper else bound - vals[:, pos]
+            for pos, bound, upper, _ in self.g_rows
+        ]
+        big_h = [bound - vals[:, pos] for pos, bound, _ in self.h_rows]
+        m = len(rows)
+        big_g = np.concatenate(big_g, axis=1) if big_g else np.zeros((m, 0))
+        big_h = np.concatenate(big_h, axis=1) if big_h else np.zeros((m, 0))
+        big_f = vals[:, : self.n_f]
+        out = []
+        for i in range(m):
+            o = float(obj[i])
+            if not finite[i]:
+                key = None
+            elif feasible[i]:
+                key = (0, 0.0, o)
+            else:
+                key = (1, float(viol[i]), o)
+            out.append((bool(finite[i]), key, o, g[i], big_f[i], big_g[i], big_h[i]))
+        return out
 
     def objective_and_g(self, vals: np.ndarray) -> tuple[float, np.ndarray]:
         """What the one feasibility rule ranks: the objective and each constraint's g."""

@@ -96,16 +96,21 @@ class EvaluatedCase:
     constraints: dict[str, float]
 
     @cached_property  # a report asks a case several times; the case does not change
+    def g_values(self) -> np.ndarray:
+        """The constraint values as one array (the one rule's two questions read it)."""
+        return np.fromiter(self.constraints.values(), dtype=float, count=len(self.constraints))
+
+    @cached_property
     def violation(self) -> float:
         """Total violation by the one rule; ``inf`` for a failed evaluation."""
         if not self.success or not math.isfinite(self.objective):
             return math.inf
-        return violation(self.constraints)
+        return violation(self.g_values)
 
     @cached_property
     def feasible(self) -> bool:
         """True when the evaluation succeeded and every constraint is satisfied (one rule)."""
-        return self.success and math.isfinite(self.objective) and is_feasible(self.constraints)
+        return self.success and math.isfinite(self.objective) and is_feasible(self.g_values)
 
     @property
     def motor_pair(self) -> tuple[int, int]:
@@ -555,6 +560,8 @@ def _generation_mapping(
 
 def _first(val: Any) -> float:
     """The first entry of a recorded value (a JSON list or a scalar) as a float."""
+    if type(val) is list and val and type(val[0]) is float:  # the recorder's [x]: no checks
+        return val[0]
     if isinstance(val, list):
         if not val:
             return math.nan

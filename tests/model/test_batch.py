@@ -130,6 +130,9 @@ def test_chunk_sizes_a_generation_a_few_designs_and_one():
     runs = ev.model_runs
     ev.evaluate([{"x": float(v)} for v in range(40)])  # more than a model: in chunks
     assert ev.model_runs == runs + 3
+    assert built == [16, 1, 4, 2, 8]  # 16 + 16 + 8: the last chunk, half a model, in eight
+    ev.evaluate([{"x": float(v)} for v in range(5)])
+    assert built == [16, 1, 4, 2, 8]  # five designs: the model of eight, built once
 
 
 def test_a_designs_row_is_the_same_in_any_batch(paper_case, paper):
