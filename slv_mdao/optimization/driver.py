@@ -766,7 +766,7 @@ class _ResponseLayout:
         What :meth:`values`, :meth:`objective_and_g`,
         :func:`~slv_mdao.feasibility.ranking_key` and :meth:`pymoo` give one row, for a
         whole batch in a few array operations: the same element-wise arithmetic, so the
-        same numbers bit for bit (``tests/optimization/test_driver.py``). ``key`` is None
+        same numbers bit for bit (``tests/test_driver.py``). ``key`` is None
         for a row with a non-finite value (the caller's failure).
         """
         vals = _scaled(rows[:, self.index], self.scaler, self.adder)
