@@ -65,15 +65,37 @@ def ranking_key(objective: float, g) -> tuple[int, float, float]:
     ``(0, 0, objective)`` for a feasible design, ``(1, violation, objective)`` for an
     infeasible one, a non-finite objective counted as ``inf``. Computed once per design, it
     lets the driver compare each new evaluation with its incumbent without re-checking the
-    incumbent's constraints.
+    incumbent's constraints. One design of :func:`ranking_keys`.
     """
-    arr = _values(g)
-    obj = objective if math.isfinite(objective) else math.inf
-    if not np.all(np.isfinite(arr)):
-        return (1, math.inf, obj)
-    if not arr.size or float(np.max(arr)) <= FEASIBILITY_TOL:
-        return (0, 0.0, obj)
-    return (1, float(np.sum(np.maximum(arr - FEASIBILITY_TOL, 0.0))), obj)
+    return ranking_keys(np.array([objective], dtype=float), _values(g)[None, :])[0]
+
+
+def ranking_keys(objectives: np.ndarray, g: np.ndarray) -> list[tuple[int, float, float]]:
+    """:func:`ranking_key` of many designs: ``objectives`` (m,), ``g`` (m, n_g), one row each.
+
+    The feasibility and the violation of every row in array operations (a generation's
+    batch), then one key a row.
+    """
+    obj = np.asarray(objectives, dtype=float)
+    g = np.asarray(g, dtype=float).reshape(len(obj), -1)
+    finite = np.isfinite(g).all(axis=-1)
+    if g.shape[1]:
+        feasible = g.max(axis=-1) <= FEASIBILITY_TOL
+        viol = np.maximum(g - FEASIBILITY_TOL, 0.0).sum(axis=-1)
+    else:
+        feasible = np.ones(len(obj), dtype=bool)
+        viol = np.zeros(len(obj))
+    keys = []
+    rows = zip(obj.tolist(), finite.tolist(), feasible.tolist(), viol.tolist(), strict=True)
+    for o, ok, fe, v in rows:
+        o = o if math.isfinite(o) else math.inf
+        if not ok:
+            keys.append((1, math.inf, o))
+        elif fe:
+            keys.append((0, 0.0, o))
+        else:
+            keys.append((1, v, o))
+    return keys
 
 
 def better(objective: float, g, best_objective: float, best_g) -> bool:

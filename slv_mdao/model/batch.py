@@ -72,7 +72,7 @@ class _Layout:
     the reference's order; ``own``: the reference's positions of its independent variables;
     ``columns``: design-variable name -> the slice of the model's output vector that holds
     its ``n`` values (a continuous variable of one entry per design, written there directly
-    as :meth:`BatchEvaluator._one` writes it into the single-design problem).
+    as a design evaluated alone is written into the single-design problem).
     """
 
     def __init__(

@@ -52,7 +52,7 @@ from slv_mdao.adapter import (
     pymoo_variable_name,
     recorders_of,
 )
-from slv_mdao.feasibility import FEASIBILITY_TOL, better, ranking_key
+from slv_mdao.feasibility import better, ranking_key, ranking_keys
 from slv_mdao.model.batch import BatchEvaluator
 from slv_mdao.optimization.signals import StopOnSignal
 from slv_mdao.storage.folder import (
@@ -64,7 +64,6 @@ from slv_mdao.storage.folder import (
 
 #: ``msg`` of an evaluation whose objective or a constraint is not finite.
 NON_FINITE_MSG = "non-finite objective or constraint"
-_UNSET = object()
 
 
 class RobustPymooDriver(GuardedDriverBase):
@@ -327,8 +326,8 @@ class RobustPymooDriver(GuardedDriverBase):
         designs = dict(zip(mine, self._model_designs([xs[i] for i in mine]), strict=True))
         fresh = [i for i in mine if first + i >= replayed]
         outcomes = dict(zip(fresh, self.batch.evaluate([designs[i] for i in fresh]), strict=True))
-        scores = self._score(outcomes)
-        self._discrete_now = {}  # what this batch's rows wrote into the model
+        lay = self._layout
+        scores = lay.score_outcomes(outcomes)
         rows = []
         for i in mine:
             k = self._evaluation_number()
@@ -339,7 +338,6 @@ class RobustPymooDriver(GuardedDriverBase):
                 rows.append((i, self._evaluate_row(k, designs[i], outcomes.get(i), scores.get(i))))
         if self._comm is not None:
             rows = [r for part in self._comm.allgather(rows) for r in part]
-        lay = self._layout
         out = {
             "F": np.empty((n, lay.n_f)),
             "G": np.empty((n, lay.n_g)),
@@ -349,33 +347,15 @@ class RobustPymooDriver(GuardedDriverBase):
             out["F"][i], out["G"][i], out["H"][i] = f, g, h
         return out
 
-    def _score(self, outcomes: dict) -> dict:
-        """:meth:`_ResponseLayout.score` of the batch's evaluated rows (plain responses)."""
-        if not self._layout.plain:
-            return {}
-        done = [i for i, (row, exc) in outcomes.items() if exc is None]
-        if not done:
-            return {}
-        scored = self._layout.score(np.stack([outcomes[i][0] for i in done]))
-        return dict(zip(done, scored, strict=True))
-
     def _write_design(self, design: dict, row: np.ndarray | None) -> None:
-        """The model holds the design: its evaluated outputs, or only its variables.
-
-        A discrete variable is set only when it differs from what the batch's previous row
-        set (``prob.set_val`` costs tens of microseconds; a polish's rows share a pair).
-        """
+        """The model holds the design: its evaluated outputs, or only its variables."""
         prob = problem_of(self)
         out = prob.model.get_nonlinear_vectors()[1].asarray()
         if row is not None:
             out[:] = row
-        now = self._discrete_now
         for name, meta in self._dv_meta.items():
             if meta["size"] == 0:
-                value = design[name]
-                if now.get(name, _UNSET) != value:
-                    prob.set_val(name, value)
-                    now[name] = value
+                prob.set_val(name, design[name])
             elif row is None:
                 out[self._dv_slices[meta["source"]]] = design[name]
 
@@ -406,33 +386,21 @@ class RobustPymooDriver(GuardedDriverBase):
             self._eval_meta = {"success": 0, "msg": text}
             return self._layout.failed(self)
         lay = self._layout
-        if score is not None:
-            finite, key, obj, g, big_f, big_g, big_h = score
-            if not finite:
-                self._failure(k, "non_finite")
-                self._eval_meta = {"success": 0, "msg": NON_FINITE_MSG}
-                return lay.failed(self)
-            if self._counts(key):
-                self._keep_incumbent(key, obj, dict(zip(lay.con_names, g.tolist(), strict=True)))
-            return big_f, big_g, big_h
-        if lay.plain:
-            vals = lay.values(row)
-        else:  # a response with indices or units: the driver's own reading
+        if score is None:  # a response with indices or units: the driver's own reading
             objs = super().get_objective_values()
             cons = super().get_constraint_values()
             vals = np.concatenate([np.ravel(v) for v in (*objs.values(), *cons.values())])
-        if not np.isfinite(vals).all():
+        if not (np.isfinite(vals).all() if score is None else score[0]):
             self._failure(k, "non_finite")
             self._eval_meta = {"success": 0, "msg": NON_FINITE_MSG}
             return lay.failed(self)
-        if not lay.plain:
+        if score is None:
             self._track(objs, cons, vals)
             return lay.from_driver(self)
-        obj, g = lay.objective_and_g(vals)
-        key = ranking_key(obj, g)
+        _, key, obj, g, big_f, big_g, big_h = score  # a plain layout: the batch scored it
         if self._counts(key):
             self._keep_incumbent(key, obj, dict(zip(lay.con_names, g.tolist(), strict=True)))
-        return lay.pymoo(vals)
+        return big_f, big_g, big_h
 
     def _failure(self, k: int, kind: str) -> None:
         self.failure_counts[kind] += 1
@@ -756,74 +724,64 @@ class _ResponseLayout:
         self.n_g = int(sum(len(r[0]) for r in g_rows))
         self.n_h = int(sum(len(r[0]) for r in h_rows))
 
-    def values(self, row: np.ndarray) -> np.ndarray:
-        """The objectives then the constraints of an output-vector row, driver-scaled."""
-        return _scaled(row[self.index], self.scaler, self.adder)
+    def values(self, rows: np.ndarray) -> np.ndarray:
+        """The objectives then the constraints of output-vector rows (last axis), scaled."""
+        return _scaled(rows[..., self.index], self.scaler, self.adder)
+
+    def score_outcomes(self, outcomes: dict) -> dict:
+        """:meth:`score` of a batch's evaluated rows (``i -> (row, exc)``): ``i -> score``.
+
+        Empty for a layout that is not plain (the driver reads those responses itself).
+        """
+        done = [i for i, (row, exc) in outcomes.items() if exc is None] if self.plain else []
+        if not done:
+            return {}
+        scored = self.score(np.stack([outcomes[i][0] for i in done]))
+        return dict(zip(done, scored, strict=True))
 
     def score(self, rows: np.ndarray) -> list[tuple]:
         """Per output-vector row (``rows`` (m, n)): ``(finite, key, obj, g, F, G, H)``.
 
-        What :meth:`values`, :meth:`objective_and_g`,
-        :func:`~slv_mdao.feasibility.ranking_key` and :meth:`pymoo` give one row, for a
-        whole batch in a few array operations: the same element-wise arithmetic, so the
-        same numbers bit for bit (``tests/test_driver.py``). ``key`` is None
-        for a row with a non-finite value (the caller's failure).
+        :meth:`values`, :meth:`objective_and_g`, :meth:`pymoo` and
+        :func:`~slv_mdao.feasibility.ranking_keys` of the whole batch at once; ``key`` is
+        None for a row with a non-finite value (the caller's failure).
         """
-        vals = _scaled(rows[:, self.index], self.scaler, self.adder)
-        finite = np.isfinite(vals).all(axis=1)
-        g = vals[:, self.n_f :]
-        if not (self.n_f == 1 and g.shape[1] == len(self.con_names)):
-            starts = np.cumsum([0, *self.con_sizes[:-1]]).astype(int)
-            g = g[:, starts]
-            obj = vals[:, : self.n_f].sum(axis=1)
-        else:
-            obj = vals[:, 0]
-        if g.shape[1]:
-            feasible = g.max(axis=1) <= FEASIBILITY_TOL
-            viol = np.maximum(g - FEASIBILITY_TOL, 0.0).sum(axis=1)
-        else:
-            feasible = np.ones(len(rows), dtype=bool)
-            viol = np.zeros(len(rows))
-        big_g = [
-            vals[:, pos] - bound if upper else bound - vals[:, pos]
-            for pos, bound, upper, _ in self.g_rows
+        vals = self.values(rows)
+        finite = np.isfinite(vals).all(axis=-1)
+        obj, g = self.objective_and_g(vals)
+        keys = ranking_keys(obj, g)
+        big_f, big_g, big_h = self.pymoo(vals)
+        return [
+            (bool(ok), key if ok else None, float(o), gi, fi, gg, hh)
+            for ok, key, o, gi, fi, gg, hh in zip(
+                finite, keys, obj, g, big_f, big_g, big_h, strict=True
+            )
         ]
-        big_h = [bound - vals[:, pos] for pos, bound, _ in self.h_rows]
-        m = len(rows)
-        big_g = np.concatenate(big_g, axis=1) if big_g else np.zeros((m, 0))
-        big_h = np.concatenate(big_h, axis=1) if big_h else np.zeros((m, 0))
-        big_f = vals[:, : self.n_f]
-        out = []
-        for i in range(m):
-            o = float(obj[i])
-            if not finite[i]:
-                key = None
-            elif feasible[i]:
-                key = (0, 0.0, o)
-            else:
-                key = (1, float(viol[i]), o)
-            out.append((bool(finite[i]), key, o, g[i], big_f[i], big_g[i], big_h[i]))
-        return out
 
-    def objective_and_g(self, vals: np.ndarray) -> tuple[float, np.ndarray]:
-        """What the one feasibility rule ranks: the objective and each constraint's g."""
-        g = vals[self.n_f :]
-        if self.n_f == 1 and g.size == len(self.con_names):
-            return float(vals[0]), g
+    def objective_and_g(self, vals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """What the one feasibility rule ranks: the objective and each constraint's g.
+
+        Along the last axis of :meth:`values`: one objective per row (the sum of its
+        entries) and each constraint's first entry.
+        """
+        g = vals[..., self.n_f :]
+        if self.n_f == 1 and g.shape[-1] == len(self.con_names):
+            return vals[..., 0], g
         starts = np.cumsum([0, *self.con_sizes[:-1]]).astype(int)
-        return float(np.sum(vals[: self.n_f])), g[starts]
+        return np.sum(vals[..., : self.n_f], axis=-1), g[..., starts]
 
     def pymoo(self, vals: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Pymoo's ``F``, ``G``, ``H`` from the flat driver-scaled values."""
+        """Pymoo's ``F``, ``G``, ``H`` from driver-scaled values (along the last axis)."""
+        lead = vals.shape[:-1]
         g = [
-            vals[pos] - bound if upper else bound - vals[pos]
+            vals[..., pos] - bound if upper else bound - vals[..., pos]
             for pos, bound, upper, _ in self.g_rows
         ]
-        h = [bound - vals[pos] for pos, bound, _ in self.h_rows]
+        h = [bound - vals[..., pos] for pos, bound, _ in self.h_rows]
         return (
-            vals[: self.n_f].copy(),
-            np.concatenate(g) if g else np.zeros(0),
-            np.concatenate(h) if h else np.zeros(0),
+            vals[..., : self.n_f].copy(),
+            np.concatenate(g, axis=-1) if g else np.zeros((*lead, 0)),
+            np.concatenate(h, axis=-1) if h else np.zeros((*lead, 0)),
         )
 
     def failed(self, driver: RobustPymooDriver) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
